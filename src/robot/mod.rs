@@ -1,0 +1,106 @@
+//! What a robot is: named revolute joints with position and speed limits, a kinematic
+//! chain, a home pose, and the sources of every number; plus the built-in library.
+//!
+//! A [`Robot`] only exists validated: limits ordered and finite, the home pose inside
+//! them, one DH row per joint. Planning code relies on that and never re-checks.
+
+mod description;
+mod library;
+
+pub use description::{DhRow, JointDescription, RobotDescription};
+pub use library::RobotLibrary;
+
+use crate::kinematics::DhChain;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Most joints a robot may have; bounds per-sample scratch space and request size.
+pub const MAX_JOINTS: usize = 32;
+
+/// One revolute joint, in radians.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Joint {
+    /// Manufacturer's joint name (e.g. `A1`).
+    pub name: String,
+    /// Lower position limit (rad).
+    pub min: f64,
+    /// Upper position limit (rad).
+    pub max: f64,
+    /// Manufacturer's maximum speed (rad/s); `None` when only the request's profile applies.
+    pub max_speed: Option<f64>,
+}
+
+/// A validated robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    id: String,
+    name: String,
+    joints: Vec<Joint>,
+    chain: DhChain,
+    home: Vec<f64>,
+    sources: BTreeMap<String, String>,
+}
+
+impl Robot {
+    /// Stable identifier (e.g. `kuka-iiwa7-r800`).
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+    /// Human-readable name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+    /// The joints, base first.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    /// The kinematic chain.
+    pub fn chain(&self) -> &DhChain {
+        &self.chain
+    }
+    /// The default start configuration (rad), inside the position limits.
+    pub fn home(&self) -> &[f64] {
+        &self.home
+    }
+    /// Where the numbers come from, by topic.
+    pub fn sources(&self) -> &BTreeMap<String, String> {
+        &self.sources
+    }
+    /// The joint names, base first.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// The description served to clients: id, name, dof, joints with limits, home, sources.
+    pub fn info(&self) -> RobotInfo<'_> {
+        RobotInfo {
+            id: &self.id,
+            name: &self.name,
+            dof: self.dof(),
+            joints: &self.joints,
+            home: &self.home,
+            sources: &self.sources,
+        }
+    }
+}
+
+/// A robot as data, for listings (`basplan robots`, `GET /v1/robots`). Angles in rad.
+#[derive(Debug, Serialize)]
+pub struct RobotInfo<'a> {
+    /// Identifier to use in a plan request.
+    pub id: &'a str,
+    /// Human-readable name.
+    pub name: &'a str,
+    /// Number of joints.
+    pub dof: usize,
+    /// Joints with limits (rad, rad/s).
+    pub joints: &'a [Joint],
+    /// Home pose (rad).
+    pub home: &'a [f64],
+    /// Sources of the numbers.
+    pub sources: &'a BTreeMap<String, String>,
+}

@@ -1,0 +1,279 @@
+//! The plan request as clients write it (JSON), before validation. Every number is a
+//! plain `f64` or integer here; [`super::validate`] turns a request into a [`super::Task`]
+//! or a list of field errors. Unknown fields are rejected so that a misspelt parameter
+//! is an error rather than a silently ignored default.
+
+use crate::robot::RobotDescription;
+use serde::de::{self, MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::fmt;
+
+/// A request to plan one trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanRequest {
+    /// A built-in robot by id, or an inline robot in the `robots/` file schema.
+    pub robot: RobotRef,
+    /// The desired end-effector path.
+    pub path: PathRequest,
+    /// Total time T (s).
+    pub duration: f64,
+    /// Sample interval Ts (s); the plan has `T/Ts + 1` samples.
+    pub sample_interval: f64,
+    /// The velocity limit φ(t) of eq. 7.
+    pub velocity_limit: VelocityLimitRequest,
+    /// Optional Cartesian workspace box (eq. 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub workspace: Option<WorkspaceRequest>,
+    /// Start configuration (rad); default the robot's home pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_joints: Option<Vec<f64>>,
+    /// Start of the steady-state window for the summary (s); default a fifth of T.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steady_state_from: Option<f64>,
+    /// Which solver, its seed and parameters; defaults to BAS with the paper's settings.
+    #[serde(default)]
+    pub solver: SolverRequest,
+}
+
+/// A robot named by id, or described inline.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum RobotRef {
+    /// Id of a built-in robot.
+    Id(String),
+    /// A full description, as in `robots/*.json`.
+    Inline(Box<RobotDescription>),
+}
+
+impl<'de> Deserialize<'de> for RobotRef {
+    /// A string is an id, an object is a description; unlike `#[serde(untagged)]`, errors
+    /// inside an inline description keep their field path.
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct RefVisitor;
+        impl<'de> Visitor<'de> for RefVisitor {
+            type Value = RobotRef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a robot id string or a robot description object")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<RobotRef, E> {
+                Ok(RobotRef::Id(v.to_owned()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RobotRef, A::Error> {
+                RobotDescription::deserialize(de::value::MapAccessDeserializer::new(map))
+                    .map(|d| RobotRef::Inline(Box::new(d)))
+            }
+        }
+        d.deserialize_any(RefVisitor)
+    }
+}
+
+/// A path as requested; see [`super::Path`] for the meaning of each kind.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum PathRequest {
+    /// Eq. 14 circle.
+    Circle(CircleRequest),
+    /// Straight line at constant speed over the duration.
+    Line(LineRequest),
+    /// Timed vertices, linear in between.
+    Polyline(PolylineRequest),
+    /// One explicit target per sample (`T/Ts + 1` of them).
+    Samples(SamplesRequest),
+}
+
+/// Eq. 14: `center + (D/2)cos(2πt/period)·a + (D/2)sin(2πt/period)·b`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CircleRequest {
+    /// Centre p0 (m).
+    pub center: [f64; 3],
+    /// Diameter D (m).
+    pub diameter: f64,
+    /// First direction (any length; normalised).
+    pub a: [f64; 3],
+    /// Second direction (any length; normalised; perpendicular to `a`).
+    pub b: [f64; 3],
+    /// Time of one revolution (s); default the duration.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub period: Option<f64>,
+}
+
+/// A straight line from `from` at t = 0 to `to` at t = T.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LineRequest {
+    /// Start (m).
+    pub from: [f64; 3],
+    /// End (m).
+    pub to: [f64; 3],
+}
+
+/// Vertices at times, linear in between.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolylineRequest {
+    /// Vertices (m).
+    pub points: Vec<[f64; 3]>,
+    /// Their times (s), strictly increasing, one per point.
+    pub times: Vec<f64>,
+}
+
+/// Explicit targets, one per sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplesRequest {
+    /// Targets (m), sample 0 first.
+    pub points: Vec<[f64; 3]>,
+}
+
+/// Eq. 7 parameters: `φ(t) = h + w·sin(ω t)` rad/s, optionally scaled per joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VelocityLimitRequest {
+    /// Mean limit H (rad/s).
+    pub h: f64,
+    /// Amplitude W (rad/s); 0 for a constant limit.
+    #[serde(default)]
+    pub w: f64,
+    /// Angular frequency ω (rad/s).
+    #[serde(default)]
+    pub omega: f64,
+    /// Per-joint factor on φ(t); default 1 for every joint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<Vec<f64>>,
+}
+
+/// Workspace corners (m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorkspaceRequest {
+    /// Lower corner.
+    pub min: [f64; 3],
+    /// Upper corner.
+    pub max: [f64; 3],
+}
+
+/// Solver choice and parameters. Parameters that do not belong to the chosen algorithm
+/// are rejected by validation; absent ones take the documented defaults.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverRequest {
+    /// `bas` (default) or `dls`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub algorithm: Option<String>,
+    /// Seed of the ChaCha8 generator; random (and echoed) when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// Accept a sample whose error is at most this (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error_band: Option<f64>,
+    /// Most solver rounds per sample before the best is taken and the sample flagged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_rounds: Option<u64>,
+    /// BAS: antenna length factor c1 (eq. 12).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c1: Option<f64>,
+    /// BAS: step factor c2 (eq. 13).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c2: Option<f64>,
+    /// BAS: explorations n per round.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub explorations: Option<u64>,
+    /// DLS: damping μ (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<f64>,
+    /// DLS: Gauss–Newton iterations per round.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<u64>,
+}
+
+impl PlanRequest {
+    /// Parses JSON text, naming the field (as a JSON pointer) when the shape is wrong.
+    pub fn from_json(text: &str) -> Result<Self, crate::ValidationError> {
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| crate::ValidationError::one("", format!("malformed JSON: {e}")))?;
+        Self::from_value(&value)
+    }
+
+    /// Builds a request from parsed JSON, naming the field when the shape is wrong.
+    pub fn from_value(value: &serde_json::Value) -> Result<Self, crate::ValidationError> {
+        typed(value, "").map_err(|e| {
+            // serde buffers an internally tagged enum before reading it, which loses the
+            // position inside; read the path again as its own variant to recover it.
+            if e.errors[0].pointer == "/path" {
+                if let Some(inner) = path_variant_error(&value["path"]) {
+                    return inner;
+                }
+            }
+            e
+        })
+    }
+}
+
+/// Deserialises `value` as `T`, reporting the first error with its JSON pointer.
+fn typed<T: serde::de::DeserializeOwned>(
+    value: &serde_json::Value,
+    prefix: &str,
+) -> Result<T, crate::ValidationError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let pointer = format!("{prefix}{}", json_pointer(e.path()));
+        crate::ValidationError::one(pointer, e.inner().to_string())
+    })
+}
+
+/// The error inside a path object of a known `type`, with its exact pointer.
+fn path_variant_error(path: &serde_json::Value) -> Option<crate::ValidationError> {
+    let mut body = path.as_object()?.clone();
+    let kind = body.remove("type")?;
+    let body = serde_json::Value::Object(body);
+    match kind.as_str()? {
+        "circle" => typed::<CircleRequest>(&body, "/path").err(),
+        "line" => typed::<LineRequest>(&body, "/path").err(),
+        "polyline" => typed::<PolylineRequest>(&body, "/path").err(),
+        "samples" => typed::<SamplesRequest>(&body, "/path").err(),
+        _ => None,
+    }
+}
+
+/// Converts serde_path_to_error's path (`solver.c1`, `path.center[2]`) to a JSON pointer.
+fn json_pointer(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in path.iter() {
+        match seg {
+            Segment::Seq { index } => out.push_str(&format!("/{index}")),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                out.push('/');
+                out.push_str(&key.replace('~', "~0").replace('/', "~1"));
+            }
+            Segment::Unknown => {}
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shape_errors_name_the_field() {
+        let e = PlanRequest::from_json(
+            r#"{"robot":"x","path":{"type":"circle","center":[0,0,"a"],"diameter":1,"a":[1,0,0],"b":[0,1,0]},
+                "duration":1,"sample_interval":0.1,"velocity_limit":{"h":1}}"#,
+        )
+        .expect_err("bad center");
+        assert_eq!(e.errors[0].pointer, "/path/center/2");
+    }
+
+    #[test]
+    fn unknown_solver_parameter_is_rejected() {
+        let e = PlanRequest::from_json(
+            r#"{"robot":"x","path":{"type":"line","from":[0,0,0],"to":[1,0,0]},
+                "duration":1,"sample_interval":0.1,"velocity_limit":{"h":1},"solver":{"c3":1}}"#,
+        )
+        .expect_err("c3 unknown");
+        assert!(e.errors[0].message.contains("c3"), "{e}");
+    }
+}
