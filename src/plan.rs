@@ -2,6 +2,13 @@
 //! and the velocity limit in force allow over one sample, a solver searching inside it,
 //! and the accept rule (within the error band, or better than the previous sample).
 //!
+//! Unless the request turns `predict` off, each sample's search starts from the
+//! constant-velocity prediction `θ_k + (θ_k − θ_{k−1})` (clamped into the box) when that
+//! is closer to the target than `θ_k`. The paper starts from `θ_k`; starting from the
+//! prediction leaves the searcher only the path's curvature to correct, which cuts the
+//! evaluations per sample by about half and, because the search radius shrinks with the
+//! error, keeps a position-only objective from letting the redundant joints wander.
+//!
 //! The box is `θ_k ± Ts·limit_i(t_k)·(1 − MARGIN)` intersected with the position limits.
 //! The margin is a few parts per billion: it absorbs the rounding of `θ + s − θ`, so the
 //! reported `|θ̇| / limit` is at most 1 exactly rather than 1 + 1 ulp.
@@ -81,10 +88,22 @@ pub fn plan(task: &Task, cancel: &AtomicBool) -> Result<Trajectory, PlanError> {
         let target = task.path.at(k + 1, t_next);
         let mut objective = Objective::new(chain, target, &lower, &upper, task.workspace.as_ref());
         let mut fitness = objective.fitness(&current);
+        if task.predict && k > 0 {
+            // Constant-velocity prediction from the last step, clamped into the box.
+            let prev = traj.joints(k - 1);
+            for i in 0..dof {
+                best[i] = (2.0 * current[i] - prev[i]).clamp(lower[i], upper[i]);
+            }
+            let f = objective.fitness(&best);
+            if f < fitness {
+                fitness = f;
+                current.copy_from_slice(&best);
+            }
+        }
         let mut accepted = false;
-        for _ in 0..task.accept.max_rounds {
+        for attempt in 0..task.accept.max_rounds {
             counters.rounds += 1;
-            let f = solver.round(&mut objective, &current, fitness, &mut best);
+            let f = solver.round(&mut objective, &current, fitness, &mut best, attempt);
             let improved = f < fitness;
             current.copy_from_slice(&best);
             fitness = f;

@@ -43,7 +43,20 @@ pub struct Bas {
     dir: Vec<f64>,
     left: Vec<f64>,
     right: Vec<f64>,
+    /// Factor on eq. 12's antenna length, grown after rounds that found nothing better.
+    reach: f64,
+    last_improved: bool,
 }
+
+/// Growth of the antenna length after a round at the same sample that found nothing
+/// better. Eq. 12 sizes the antenna in radians by the error in metres, which assumes the
+/// Jacobian is well conditioned; near a singularity the joint move needed is many times
+/// longer, and a fixed length stalls. Growing it only after a failed round, and back to
+/// eq. 12's length after any success and at every new sample, leaves the rounds that
+/// work exactly as the paper computes them.
+const REACH_GROWTH: f64 = 2.0;
+/// Largest factor on the antenna length.
+const MAX_REACH: f64 = 1024.0;
 
 impl Bas {
     /// A BAS solver for `dof` joints; the generator is ChaCha8 seeded with `seed`.
@@ -55,6 +68,8 @@ impl Bas {
             dir: vec![0.0; dof],
             left: vec![0.0; dof],
             right: vec![0.0; dof],
+            reach: 1.0,
+            last_improved: true,
         }
     }
 
@@ -82,11 +97,20 @@ impl SampleSolver for Bas {
         start: &[f64],
         start_fitness: f64,
         best: &mut [f64],
+        attempt: u32,
     ) -> f64 {
         best.copy_from_slice(start);
         let mut best_fitness = start_fitness;
         self.beetle.copy_from_slice(start);
-        let lambda = self.params.c1 * start_fitness.sqrt();
+        self.reach = if attempt == 0 || self.last_improved {
+            1.0
+        } else if self.reach >= MAX_REACH {
+            // Cycle back: a long antenna that keeps failing is as stuck as a short one.
+            1.0
+        } else {
+            self.reach * REACH_GROWTH
+        };
+        let lambda = self.reach * self.params.c1 * start_fitness.sqrt();
         let delta = self.params.c2 * lambda;
         let step_is_antenna = self.params.c2 == 1.0;
         for _ in 0..self.params.explorations {
@@ -123,6 +147,7 @@ impl SampleSolver for Bas {
                 }
             }
         }
+        self.last_improved = best_fitness < start_fitness;
         best_fitness
     }
 }

@@ -57,6 +57,7 @@ impl SampleSolver for Dls {
         start: &[f64],
         start_fitness: f64,
         best: &mut [f64],
+        _attempt: u32,
     ) -> f64 {
         best.copy_from_slice(start);
         let mut fitness = start_fitness;

@@ -65,12 +65,14 @@ pub trait SampleSolver {
     /// One round of search for the sample that `objective` describes, from `start`
     /// (inside the box, fitness `start_fitness`). Leaves the best point seen, `start`
     /// included, in `best` and returns its fitness, so a round never makes things worse.
+    /// `attempt` counts the rounds already spent on this sample (0 for the first).
     fn round(
         &mut self,
         objective: &mut Objective<'_>,
         start: &[f64],
         start_fitness: f64,
         best: &mut [f64],
+        attempt: u32,
     ) -> f64;
 
     /// Whether a round repeated from the same start gives the same answer. The plan loop

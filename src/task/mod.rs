@@ -40,7 +40,7 @@ pub mod defaults {
     /// Accept a sample once its error is at most 10 µm.
     pub const ERROR_BAND_M: f64 = 1e-5;
     /// Rounds per sample before taking the best and flagging the sample.
-    pub const MAX_ROUNDS: u64 = 200;
+    pub const MAX_ROUNDS: u64 = 1_000;
     /// BAS antenna factor c1 (eq. 12).
     pub const BAS_C1: f64 = 1.0;
     /// BAS step factor c2 (eq. 13); 1 makes the step land on the better antenna.
@@ -90,6 +90,7 @@ pub struct Task {
     pub(crate) steady_state_from: f64,
     pub(crate) solver: SolverSettings,
     pub(crate) accept: AcceptRule,
+    pub(crate) predict: bool,
     pub(crate) seed: u64,
 }
 
@@ -217,6 +218,7 @@ impl PlanRequest {
             steady_state_from: steady,
             solver,
             accept,
+            predict: self.solver.predict.unwrap_or(true),
             seed,
         })
     }

@@ -168,6 +168,10 @@ pub struct SolverRequest {
     /// Accept a sample whose error is at most this (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error_band: Option<f64>,
+    /// Start each sample from the constant-velocity prediction (default true); false is
+    /// the paper's plain Algorithm 1, which starts from the previous sample.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub predict: Option<bool>,
     /// Most solver rounds per sample before the best is taken and the sample flagged.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_rounds: Option<u64>,
