@@ -1,0 +1,311 @@
+//! The planner through its public library interface: reproducibility, cancellation,
+//! workspace, infeasible paths, every path kind, and validation of bad input.
+
+mod common;
+use basplan::{Limits, PlanError, PlanRequest};
+use common::*;
+use proptest::prelude::*;
+use serde_json::{Value, json};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+fn kuka() -> Value {
+    example("paper-case2-iiwa7.json")
+}
+
+/// The trajectory JSON without the one wall-clock field.
+fn json_without_timing(req: &Value) -> String {
+    let mut v = serde_json::to_value(run(req)).expect("serialises");
+    v["summary"]["solve_ms"] = json!(0);
+    v.to_string()
+}
+
+#[test]
+fn same_request_and_seed_give_identical_output() {
+    for solver in [json!({"algorithm": "bas", "seed": 77}), json!({"algorithm": "dls", "seed": 3})] {
+        let req = with_solver(&kuka(), solver);
+        assert!(json_without_timing(&req) == json_without_timing(&req), "outputs differ");
+    }
+    let a = json_without_timing(&with_solver(&kuka(), json!({"seed": 1})));
+    let b = json_without_timing(&with_solver(&kuka(), json!({"seed": 2})));
+    assert_ne!(a, b, "different seeds should explore differently");
+}
+
+#[test]
+fn a_missing_seed_is_drawn_and_echoed() {
+    let req = with_solver(&kuka(), json!({}));
+    let traj = run(&req);
+    let seed = traj.seed();
+    assert!(seed < (1 << 53));
+    let again = with_solver(&kuka(), json!({ "seed": seed }));
+    let mut a = serde_json::to_value(&traj).expect("json");
+    let mut b = serde_json::to_value(run(&again)).expect("json");
+    a["summary"]["solve_ms"] = json!(0);
+    b["summary"]["solve_ms"] = json!(0);
+    assert_eq!(a, b, "replaying the echoed seed reproduces the plan");
+}
+
+#[test]
+fn output_follows_the_contract() {
+    let v = serde_json::to_value(run(&kuka())).expect("json");
+    assert_eq!(v["robot"], "kuka-iiwa7-r800");
+    assert_eq!(v["joint_names"].as_array().map(Vec::len), Some(7));
+    let s0 = &v["samples"][0];
+    for key in ["t", "joints", "velocities", "position", "target", "error", "velocity_limit"] {
+        assert!(!s0[key].is_null(), "sample lacks {key}");
+    }
+    assert_eq!(s0["velocities"], json!([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    for key in [
+        "max_error", "mean_error", "max_velocity_ratio", "velocity_violations", "max_joint_step",
+        "rms_joint_acceleration", "flagged_samples", "rounds", "fk_evaluations", "solve_ms",
+    ] {
+        assert!(v["summary"][key].is_number(), "summary lacks {key}");
+    }
+    for key in ["from_t", "max_error", "mean_abs_xyz", "std_xyz"] {
+        assert!(!v["summary"]["steady_state"][key].is_null(), "steady_state lacks {key}");
+    }
+    // Velocities are the difference quotient of consecutive joints.
+    let s5 = &v["samples"][5];
+    let s4 = &v["samples"][4];
+    let v0 = s5["velocities"][0].as_f64().expect("number");
+    let d = (s5["joints"][0].as_f64().expect("n") - s4["joints"][0].as_f64().expect("n")) / 0.2;
+    assert_eq!(v0, d);
+}
+
+#[test]
+fn summary_is_computed_from_the_samples() {
+    let traj = run(&kuka());
+    let s = traj.summary();
+    let max = (0..traj.len()).map(|k| traj.error(k)).fold(0.0, f64::max);
+    assert_eq!(s.max_error, max);
+    let from = (s.steady_state.from_t / 0.2).round() as usize;
+    let ss_max = (from..traj.len()).map(|k| traj.error(k)).fold(0.0, f64::max);
+    assert_eq!(s.steady_state.max_error, ss_max);
+    assert!(s.fk_evaluations > s.rounds && s.rounds >= 150);
+}
+
+#[test]
+fn cancellation_stops_a_long_plan_promptly() {
+    let mut req = kuka();
+    req["duration"] = json!(20000.0); // 100,001 samples: seconds of work
+    let task = task(&req);
+    let flag = Arc::new(AtomicBool::new(false));
+    let f2 = flag.clone();
+    let start = Instant::now();
+    let worker = std::thread::spawn(move || basplan::plan(&task, &f2));
+    std::thread::sleep(Duration::from_millis(50));
+    flag.store(true, Ordering::Relaxed);
+    let result = worker.join().expect("no panic");
+    assert_eq!(result.err(), Some(PlanError::Cancelled));
+    assert!(start.elapsed() < Duration::from_secs(30), "cancellation was not observed");
+}
+
+#[test]
+fn workspace_box_is_never_left() {
+    // The box cuts the circle's top (y up to 0.4): samples there must stay inside and be
+    // flagged rather than follow the target out.
+    let mut req = kuka();
+    req["workspace"] = json!({ "min": [-1.0, -1.0, 0.0], "max": [1.0, 0.37, 2.0] });
+    let traj = run(&req);
+    assert_within_limits(&req, &traj);
+    assert!(traj.summary().flagged_samples > 0);
+    assert!(traj.warnings().iter().any(|w| w.contains("could not reach")));
+    assert!(traj.summary().max_error > 0.02, "the cut part of the circle cannot be tracked");
+}
+
+#[test]
+fn too_fast_a_path_is_reported_not_forced() {
+    // A 1 m line in 1 s with 0.05 rad/s joints: unreachable without breaking the limit.
+    let req = json!({
+        "robot": "kuka-iiwa7-r800",
+        "path": { "type": "line", "from": [0.4, 0.3, 1.0], "to": [0.4, -0.7, 1.0] },
+        "duration": 1.0, "sample_interval": 0.1,
+        "velocity_limit": { "h": 0.05 },
+        "initial_joints": [0.355061, 0.230889, 0.338905, -0.594836, 0.319487, 0.830641, 0.0],
+        "solver": { "seed": 3, "max_rounds": 20 }
+    });
+    for algorithm in ["bas", "dls"] {
+        let mut r = req.clone();
+        r["solver"]["algorithm"] = json!(algorithm);
+        let traj = run(&r);
+        assert_within_limits(&r, &traj);
+        assert!(traj.summary().flagged_samples >= 5, "{algorithm}");
+        assert!(!traj.warnings().is_empty());
+    }
+}
+
+#[test]
+fn every_path_kind_plans_within_limits() {
+    let base = kuka();
+    let start = [0.4, 0.3, 1.0];
+    let paths = [
+        json!({ "type": "line", "from": start, "to": [0.35, 0.25, 0.95] }),
+        json!({ "type": "polyline", "points": [start, [0.4, 0.35, 1.0], [0.35, 0.35, 1.02]], "times": [0.0, 1.0, 2.0] }),
+        json!({ "type": "samples", "points": (0..11).map(|k| [0.4 - 0.002 * k as f64, 0.3, 1.0]).collect::<Vec<_>>() }),
+        json!({ "type": "circle", "center": [0.3, 0.3, 1.0], "diameter": 0.2, "a": [2, 0, 0], "b": [0, 0.5, 0], "period": 1.0 }),
+    ];
+    for path in paths {
+        let mut req = base.clone();
+        req["path"] = path.clone();
+        req["duration"] = json!(2.0);
+        let traj = run(&req);
+        assert_within_limits(&req, &traj);
+        assert!(traj.summary().max_error < 0.05, "{path}");
+    }
+}
+
+#[test]
+fn velocity_scale_and_robot_caps_bound_each_joint() {
+    let mut req = kuka();
+    req["velocity_limit"] = json!({ "h": 5.0, "w": 1.0, "omega": 2.0, "scale": [1, 0.5, 1, 0.2, 1, 1, 0.1] });
+    req["duration"] = json!(6.0);
+    let traj = run(&req);
+    assert_within_limits(&req, &traj);
+    // The robot's A1 maximum (98 °/s) caps h + w·sin(ωt) ≤ 6 rad/s.
+    assert!((traj.velocity_limit(3)[0] - 98f64.to_radians()).abs() < 1e-12);
+}
+
+fn errors_of(req: &Value) -> Vec<(String, String)> {
+    let err = match PlanRequest::from_value(req) {
+        Err(e) => e,
+        Ok(r) => r.validate(&library(), &Limits::default()).expect_err("request must be rejected"),
+    };
+    err.errors.into_iter().map(|e| (e.pointer, e.message)).collect()
+}
+
+fn assert_names(req: Value, pointer: &str, words: &str) {
+    let errs = errors_of(&req);
+    assert!(
+        errs.iter().any(|(p, m)| p == pointer && m.contains(words)),
+        "expected {pointer} '{words}', got {errs:?}"
+    );
+}
+
+#[test]
+fn bad_input_names_the_field_and_the_limit() {
+    let k = kuka();
+    let set = |ptr: &str, v: Value| {
+        let mut r = k.clone();
+        *r.pointer_mut(ptr).expect("pointer exists") = v;
+        r
+    };
+    assert_names(set("/robot", json!("ur-99")), "/robot", "unknown robot");
+    assert_names(set("/duration", json!(-1)), "/duration", "> 0");
+    assert_names(set("/sample_interval", json!(0.07)), "/sample_interval", "whole number");
+    assert_names(set("/duration", json!(300000)), "/duration", "limit is 1000000 samples");
+    assert_names(set("/velocity_limit/w", json!(3.0)), "/velocity_limit/h", "h - |w| must be > 0");
+    assert_names(set("/velocity_limit/h", json!(-2.0)), "/velocity_limit/h", "h - |w|");
+    assert_names(set("/initial_joints", json!([0.0, 0.0])), "/initial_joints", "one angle per joint");
+    assert_names(set("/initial_joints/1", json!(3.0)), "/initial_joints/1", "within");
+    assert_names(set("/path/diameter", json!(0)), "/path/diameter", "> 0");
+    assert_names(set("/path/b", json!([1, 0, 0])), "/path/b", "perpendicular");
+    assert_names(set("/path/a", json!([0, 0, 0])), "/path/a", "zero vector");
+    assert_names(set("/path/center/1", json!("x")), "/path/center/1", "invalid type");
+    assert_names(set("/path/type", json!("spiral")), "/path/type", "unknown variant");
+    assert_names(set("/solver", json!({"algorithm": "pso"})), "/solver/algorithm", "unknown algorithm");
+    assert_names(set("/solver", json!({"c1": 0})), "/solver/c1", "> 0");
+    assert_names(set("/solver", json!({"max_rounds": 100000})), "/solver/max_rounds", "10000");
+    assert_names(set("/solver", json!({"explorations": 0})), "/solver/explorations", "[1, 10000]");
+    assert_names(set("/solver", json!({"algorithm": "dls", "c1": 1})), "/solver/c1", "not a parameter");
+    assert_names(set("/solver", json!({"error_band": -1e-3})), "/solver/error_band", "> 0");
+    let mut scaled = k.clone();
+    scaled["velocity_limit"]["scale"] = json!([1, 1]);
+    assert_names(scaled, "/velocity_limit/scale", "one factor per joint");
+    let mut ws = k.clone();
+    ws["workspace"] = json!({ "min": [0, 0, 0], "max": [0.1, 0.1, 0.1] });
+    assert_names(ws, "/initial_joints", "outside the workspace");
+    let mut ws = k.clone();
+    ws["workspace"] = json!({ "min": [0, 0, 0], "max": [1, -1, 1] });
+    assert_names(ws, "/workspace/max/1", "greater than");
+    let mut extra = k.clone();
+    extra["sample_intervall"] = json!(0.2);
+    assert_names(extra, "/sample_intervall", "unknown field `sample_intervall`");
+    let mut bad_robot = k.clone();
+    bad_robot["robot"] = json!({ "id": "x", "name": "x", "dh": [{"d": 0, "a": 1, "alpha_deg": 0}],
+        "joints": [{"name": "j", "min_deg": 10, "max_deg": -10}], "home_deg": [0] });
+    let errs = errors_of(&bad_robot);
+    assert!(errs.iter().any(|(p, _)| p == "/robot/joints/0/max_deg"), "{errs:?}");
+}
+
+#[test]
+fn an_inline_robot_plans_like_the_built_in() {
+    let text = std::fs::read_to_string(format!("{}/robots/kuka-iiwa7-r800.json", env!("CARGO_MANIFEST_DIR"))).expect("file");
+    let mut inline = kuka();
+    inline["robot"] = serde_json::from_str(&text).expect("json");
+    assert_eq!(json_without_timing(&inline), json_without_timing(&kuka()));
+}
+
+#[test]
+fn malformed_json_is_an_error_not_a_panic() {
+    for text in ["", "{", "[1,2]", "{\"robot\": 1e999}", "null", "{\"duration\": NaN}"] {
+        assert!(PlanRequest::from_json(text).is_err(), "{text:?} accepted");
+    }
+}
+
+/// A request template whose numbers the property tests replace.
+fn numbers_request(h: f64, w: f64, omega: f64, q: [f64; 7], band: f64) -> Value {
+    json!({
+        "robot": "kuka-iiwa7-r800",
+        "path": { "type": "circle", "center": [0.3, 0.3, 1.0], "diameter": 0.2, "a": [1, 0, 0], "b": [0, 1, 0] },
+        "duration": 2.0, "sample_interval": 0.2,
+        "velocity_limit": { "h": h, "w": w, "omega": omega },
+        "initial_joints": q,
+        "solver": { "seed": 5, "error_band": band, "max_rounds": 20 }
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Any numbers at all, NaN and infinities included: either a task, or errors that
+    /// each name a field; and whatever plans never breaks a limit.
+    #[test]
+    fn arbitrary_numbers_never_panic_or_break_limits(
+        h in proptest::num::f64::ANY,
+        w in proptest::num::f64::ANY,
+        omega in prop_oneof![proptest::num::f64::ANY, -5.0..5.0f64],
+        q in proptest::array::uniform7(prop_oneof![proptest::num::f64::ANY, -2.0..2.0f64]),
+        band in prop_oneof![proptest::num::f64::ANY, 1e-6..1e-2f64],
+    ) {
+        // serde_json cannot hold NaN: a non-finite number reaches the library directly.
+        let mut req = PlanRequest::from_value(&numbers_request(1.0, 0.0, 0.0, [0.0; 7], 1e-3)).expect("template");
+        req.velocity_limit.h = h;
+        req.velocity_limit.w = w;
+        req.velocity_limit.omega = omega;
+        req.initial_joints = Some(q.to_vec());
+        req.solver.error_band = Some(band);
+        match req.validate(&library(), &Limits::default()) {
+            Err(e) => {
+                prop_assert!(!e.errors.is_empty());
+                for fe in &e.errors {
+                    prop_assert!(fe.pointer.starts_with('/'), "{:?}", fe);
+                }
+            }
+            Ok(task) => {
+                let traj = basplan::plan(&task, &AtomicBool::new(false)).expect("plan");
+                let as_json = numbers_request(h, w, omega, q, band);
+                assert_within_limits(&as_json, &traj);
+            }
+        }
+    }
+
+    /// Valid random profiles and starts: every step inside the velocity box.
+    #[test]
+    fn random_valid_tasks_respect_every_limit(
+        h in 0.05..3.0f64,
+        w_frac in -0.9..0.9f64,
+        omega in 0.0..10.0f64,
+        q in proptest::array::uniform7(-1.5..1.5f64),
+        seed in any::<u64>(),
+        dls in any::<bool>(),
+    ) {
+        let mut req = numbers_request(h, w_frac * h, omega, q, 1e-4);
+        req["solver"]["seed"] = json!(seed);
+        if dls {
+            req["solver"] = json!({ "algorithm": "dls", "max_rounds": 5 });
+        }
+        let traj = run(&req);
+        assert_within_limits(&req, &traj);
+    }
+}
