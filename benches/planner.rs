@@ -1,22 +1,137 @@
-//! Benchmarks behind the README's figures: forward kinematics, whole plans with BAS and
-//! DLS on the paper's KUKA case (with their ratio and errors printed side by side), and
-//! the peak memory of a 100,000-sample plan, counted by a wrapping global allocator.
+//! Benchmarks behind the README's figures (`cargo bench --bench planner`):
+//!
+//! * criterion: position forward kinematics of the 7-joint iiwa, and whole plans of the
+//!   paper's KUKA case with BAS (1e-5 m band) and with the DLS baseline;
+//! * a side-by-side report from one process: BAS and DLS medians over the same runs,
+//!   their ratio and both steady-state errors;
+//! * peak heap while planning 25,000 to 100,000 samples, from a counting allocator, to
+//!   show memory grows linearly with the sample count.
+
+#![allow(unsafe_code)] // the counting allocator below must implement GlobalAlloc
 
 use basplan::{Limits, PlanRequest, RobotLibrary, Task};
 use criterion::{Criterion, criterion_group, criterion_main};
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
 
-fn task(file: &str, edit: impl FnOnce(&mut PlanRequest)) -> Task {
-    let path = format!("{}/examples/{file}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).expect("example request");
-    let mut req = PlanRequest::from_json(&text).expect("example parses");
-    edit(&mut req);
-    let lib = RobotLibrary::built_in().expect("built-in robots");
-    req.validate(&lib, &Limits::default()).expect("example validates")
+/// Wraps the system allocator and records the live and the peak heap size.
+struct Counting;
+
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: every call is forwarded unchanged to `System`; only counters are added.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            let now = LIVE.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
+            PEAK.fetch_max(now, Ordering::Relaxed);
+        }
+        p
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) };
+        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
+    }
 }
 
-fn forward_kinematics(c: &mut Criterion) {
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+fn task(edit: impl FnOnce(&mut serde_json::Value)) -> Task {
+    let path = format!(
+        "{}/examples/paper-case2-iiwa7.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("example")).expect("json");
+    edit(&mut v);
+    let lib = RobotLibrary::built_in().expect("built-in robots");
+    PlanRequest::from_value(&v)
+        .expect("parses")
+        .validate(&lib, &Limits::default())
+        .expect("validates")
+}
+
+fn bas_task() -> Task {
+    task(|v| v["solver"] = serde_json::json!({ "algorithm": "bas", "seed": 1, "error_band": 1e-5 }))
+}
+
+fn dls_task() -> Task {
+    task(|v| v["solver"] = serde_json::json!({ "algorithm": "dls", "seed": 1 }))
+}
+
+fn plan(t: &Task) -> basplan::Trajectory {
+    basplan::plan(t, &AtomicBool::new(false)).expect("plan")
+}
+
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
+}
+
+/// BAS against DLS on the same case in one process: median wall time over seeds.
+fn side_by_side_report() {
+    let (bas, dls) = (bas_task(), dls_task());
+    let runs = 51;
+    let (mut tb, mut td, mut eb, mut ed, mut evals) = (vec![], vec![], vec![], vec![], vec![]);
+    for seed in 0..runs {
+        let t = bas.with_seed(seed);
+        let start = Instant::now();
+        let r = plan(&t);
+        tb.push(start.elapsed().as_secs_f64() * 1e3);
+        eb.push(r.summary().steady_state.max_error);
+        evals.push(r.summary().fk_evaluations as f64);
+        let start = Instant::now();
+        let r = plan(&dls);
+        td.push(start.elapsed().as_secs_f64() * 1e3);
+        ed.push(r.summary().steady_state.max_error);
+    }
+    let (mb, md) = (median(tb), median(td));
+    println!("== paper case 2 (iiwa 7 circle, 151 samples), {runs} runs each, one thread ==");
+    println!(
+        "BAS  median {mb:.3} ms/plan  steady-state max error median {:.2e} m (worst {:.2e})  FK evals median {:.0}",
+        median(eb.clone()),
+        eb.iter().copied().fold(0.0, f64::max),
+        median(evals)
+    );
+    println!(
+        "DLS  median {md:.3} ms/plan  steady-state max error median {:.2e} m",
+        median(ed)
+    );
+    println!("BAS/DLS time ratio {:.1}", mb / md);
+}
+
+/// Peak heap of planning `n` samples, above what was live before.
+fn peak_bytes(samples: usize) -> usize {
+    let t = task(|v| v["duration"] = serde_json::json!((samples - 1) as f64 * 0.2));
+    let base = LIVE.load(Ordering::Relaxed);
+    PEAK.store(base, Ordering::Relaxed);
+    let traj = plan(&t);
+    let peak = PEAK.load(Ordering::Relaxed) - base;
+    assert_eq!(traj.len(), samples);
+    drop(traj);
+    peak
+}
+
+fn memory_report() {
+    println!("== peak heap while planning (BAS, iiwa 7) ==");
+    for n in [25_000, 50_000, 100_000] {
+        let b = peak_bytes(n);
+        println!(
+            "{n:>7} samples: peak {:.2} MB, {:.0} bytes/sample",
+            b as f64 / 1e6,
+            b as f64 / n as f64
+        );
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    side_by_side_report();
+    memory_report();
     let lib = RobotLibrary::built_in().expect("built-in robots");
     let robot = lib.get("kuka-iiwa7-r800").expect("iiwa7");
     let chain = robot.chain();
@@ -27,7 +142,17 @@ fn forward_kinematics(c: &mut Criterion) {
             black_box(chain.position(black_box(&q)))
         })
     });
+    // Baseline for the position routine: the full flange pose by composing frames.
+    c.bench_function("fk_pose_iiwa7", |b| {
+        b.iter(|| {
+            q[0] += 1e-9;
+            black_box(chain.pose(black_box(&q)))
+        })
+    });
+    let (bas, dls) = (bas_task(), dls_task());
+    c.bench_function("plan_case2_bas_1e-5", |b| b.iter(|| black_box(plan(&bas))));
+    c.bench_function("plan_case2_dls", |b| b.iter(|| black_box(plan(&dls))));
 }
 
-criterion_group!(benches, forward_kinematics);
-criterion_main!(benches);
+criterion_group!(planner, benches);
+criterion_main!(planner);

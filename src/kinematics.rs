@@ -25,9 +25,11 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     const P1: f64 = 1.570_796_326_734_125_6;
     const P2: f64 = 6.077_100_506_303_966e-11;
     const P3: f64 = 2.022_266_248_795_950_6e-21;
-    const TWO_OVER_PI: f64 = 0.636_619_772_367_581_4;
+    const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
     // Adding and subtracting 1.5·2^52 rounds to the nearest integer without a libm call.
     const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    // fdlibm's __kernel_sin and __kernel_cos coefficients, digits as published.
+    #[allow(clippy::excessive_precision)]
     const S: [f64; 6] = [
         -1.666_666_666_666_663_2e-1,
         8.333_333_333_322_49e-3,
@@ -36,6 +38,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         -2.505_076_025_340_686_3e-8,
         1.589_690_995_211_55e-10,
     ];
+    #[allow(clippy::excessive_precision)]
     const C: [f64; 6] = [
         4.166_666_666_666_660_2e-2,
         -1.388_888_888_887_411e-3,
@@ -48,7 +51,8 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let r = ((x - k * P1) - k * P2) - k * P3;
     let z = r * r;
     let s = r + r * z * (S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])))));
-    let c = 1.0 - 0.5 * z + z * z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
+    let c = 1.0 - 0.5 * z
+        + z * z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
     // The low bits of `x·2/π + ROUNDER` hold k mod 4 (two's complement in the mantissa);
     // the quadrant is applied by bit masks rather than branches.
     let quadrant = (x * TWO_OVER_PI + ROUNDER).to_bits();
@@ -308,7 +312,11 @@ mod tests {
             qp[i] += h;
             qm[i] -= h;
             let fd = (chain.position(&qp) - chain.position(&qm)) / (2.0 * h);
-            assert!((fd - cols[i]).norm() < 1e-8, "column {i}: {fd} vs {}", cols[i]);
+            assert!(
+                (fd - cols[i]).norm() < 1e-8,
+                "column {i}: {fd} vs {}",
+                cols[i]
+            );
         }
     }
 }

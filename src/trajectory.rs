@@ -179,7 +179,8 @@ impl Trajectory {
         if k == 0 {
             0.0
         } else {
-            (self.joints[k * self.dof + i] - self.joints[(k - 1) * self.dof + i]) / self.sample_interval
+            (self.joints[k * self.dof + i] - self.joints[(k - 1) * self.dof + i])
+                / self.sample_interval
         }
     }
     /// Reached end-effector position of sample `k` (m).
@@ -234,7 +235,11 @@ impl Trajectory {
                 }
             }
         }
-        s.rms_joint_acceleration = if acc_n > 0 { (acc2 / acc_n as f64).sqrt() } else { 0.0 };
+        s.rms_joint_acceleration = if acc_n > 0 {
+            (acc2 / acc_n as f64).sqrt()
+        } else {
+            0.0
+        };
         s.flagged_samples = self.flagged.iter().filter(|&&f| f).count() as u64;
         s.steady_state = self.steady_state(steady_from);
         if s.flagged_samples > 0 {
@@ -271,9 +276,9 @@ impl Trajectory {
                 *mean_ax += d;
             }
         }
-        for ax in 0..3 {
-            st.mean_abs_xyz[ax] /= m as f64;
-            mean[ax] /= m as f64;
+        for (abs_ax, mean_ax) in st.mean_abs_xyz.iter_mut().zip(mean.iter_mut()) {
+            *abs_ax /= m as f64;
+            *mean_ax /= m as f64;
         }
         for k in window {
             for (ax, mean_ax) in mean.iter().enumerate() {
@@ -293,7 +298,12 @@ impl Trajectory {
         self.joints.iter().all(|v| v.is_finite())
             && self.error.iter().all(|v| v.is_finite())
             && self.velocity_limit.iter().all(|v| v.is_finite())
-            && self.position.iter().chain(&self.target).flatten().all(|v| v.is_finite())
+            && self
+                .position
+                .iter()
+                .chain(&self.target)
+                .flatten()
+                .all(|v| v.is_finite())
     }
 }
 

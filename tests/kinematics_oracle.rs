@@ -72,10 +72,16 @@ fn check(robot_id: &str, urdf: &UrdfChain) {
         let oracle = urdf.flange_pose(&q);
         for p in &tool_points {
             let d = (dh * p - oracle * p).norm();
-            assert!(d < 1e-9, "{robot_id} at {q:?}: tool point {p} differs by {d} m");
+            assert!(
+                d < 1e-9,
+                "{robot_id} at {q:?}: tool point {p} differs by {d} m"
+            );
         }
         let pos = robot.chain().position(&q);
-        assert!((pos - oracle.translation.vector).norm() < 1e-9, "{robot_id}: position() differs from the oracle");
+        assert!(
+            (pos - oracle.translation.vector).norm() < 1e-9,
+            "{robot_id}: position() differs from the oracle"
+        );
     }
 }
 

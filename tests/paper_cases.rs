@@ -16,7 +16,11 @@ fn case1_five_link_planar_reaches_2e_5_within_limits() {
         assert_eq!(traj.len(), 151);
         assert_within_limits(&req, &traj);
         let ss = &traj.summary().steady_state;
-        assert!(ss.max_error <= 2e-5, "seed {seed}: steady-state max error {}", ss.max_error);
+        assert!(
+            ss.max_error <= 2e-5,
+            "seed {seed}: steady-state max error {}",
+            ss.max_error
+        );
         assert_eq!(traj.summary().flagged_samples, 0, "seed {seed}");
     }
 }
@@ -29,7 +33,11 @@ fn case2_iiwa7_reaches_1e_5_within_limits() {
         let traj = run(&req);
         assert_within_limits(&req, &traj);
         let ss = &traj.summary().steady_state;
-        assert!(ss.max_error <= 1e-5, "seed {seed}: steady-state max error {}", ss.max_error);
+        assert!(
+            ss.max_error <= 1e-5,
+            "seed {seed}: steady-state max error {}",
+            ss.max_error
+        );
     }
 }
 
@@ -38,7 +46,10 @@ fn plain_algorithm_1_without_prediction_also_meets_the_band() {
     for file in ["paper-case1-five-link.json", "paper-case2-iiwa7.json"] {
         let req = example(file);
         for seed in [7, 8, 9] {
-            let req = with_solver(&req, json!({ "algorithm": "bas", "seed": seed, "predict": false }));
+            let req = with_solver(
+                &req,
+                json!({ "algorithm": "bas", "seed": seed, "predict": false }),
+            );
             let traj = run(&req);
             assert_within_limits(&req, &traj);
             let ss = &traj.summary().steady_state;
@@ -55,11 +66,22 @@ fn dls_baseline_tracks_both_cases_smoothly() {
         assert_within_limits(&req, &traj);
         assert!(traj.summary().steady_state.max_error <= 1e-5, "{file}");
     }
-    let req = with_solver(&example("paper-case2-iiwa7.json"), json!({ "algorithm": "dls" }));
+    let req = with_solver(
+        &example("paper-case2-iiwa7.json"),
+        json!({ "algorithm": "dls" }),
+    );
     let s = run(&req).summary().clone();
     // The reference figures for a minimum-norm DLS on this case.
-    assert!(s.max_joint_step <= 0.011, "max joint step {}", s.max_joint_step);
-    assert!(s.rms_joint_acceleration <= 0.006, "rms acceleration {}", s.rms_joint_acceleration);
+    assert!(
+        s.max_joint_step <= 0.011,
+        "max joint step {}",
+        s.max_joint_step
+    );
+    assert!(
+        s.rms_joint_acceleration <= 0.006,
+        "rms acceleration {}",
+        s.rms_joint_acceleration
+    );
 }
 
 #[test]
@@ -67,7 +89,9 @@ fn case1_from_the_home_pose_converges_then_tracks() {
     // Start away from the circle: the transient must stay inside the limits, and the
     // error must settle by the steady-state window.
     let mut req = example("paper-case1-five-link.json");
-    req.as_object_mut().expect("object").remove("initial_joints");
+    req.as_object_mut()
+        .expect("object")
+        .remove("initial_joints");
     let traj = run(&req);
     assert_within_limits(&req, &traj);
     assert!(traj.error(0) > 0.1, "home is off the circle");

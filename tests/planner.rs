@@ -23,9 +23,15 @@ fn json_without_timing(req: &Value) -> String {
 
 #[test]
 fn same_request_and_seed_give_identical_output() {
-    for solver in [json!({"algorithm": "bas", "seed": 77}), json!({"algorithm": "dls", "seed": 3})] {
+    for solver in [
+        json!({"algorithm": "bas", "seed": 77}),
+        json!({"algorithm": "dls", "seed": 3}),
+    ] {
         let req = with_solver(&kuka(), solver);
-        assert!(json_without_timing(&req) == json_without_timing(&req), "outputs differ");
+        assert!(
+            json_without_timing(&req) == json_without_timing(&req),
+            "outputs differ"
+        );
     }
     let a = json_without_timing(&with_solver(&kuka(), json!({"seed": 1})));
     let b = json_without_timing(&with_solver(&kuka(), json!({"seed": 2})));
@@ -52,18 +58,37 @@ fn output_follows_the_contract() {
     assert_eq!(v["robot"], "kuka-iiwa7-r800");
     assert_eq!(v["joint_names"].as_array().map(Vec::len), Some(7));
     let s0 = &v["samples"][0];
-    for key in ["t", "joints", "velocities", "position", "target", "error", "velocity_limit"] {
+    for key in [
+        "t",
+        "joints",
+        "velocities",
+        "position",
+        "target",
+        "error",
+        "velocity_limit",
+    ] {
         assert!(!s0[key].is_null(), "sample lacks {key}");
     }
     assert_eq!(s0["velocities"], json!([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
     for key in [
-        "max_error", "mean_error", "max_velocity_ratio", "velocity_violations", "max_joint_step",
-        "rms_joint_acceleration", "flagged_samples", "rounds", "fk_evaluations", "solve_ms",
+        "max_error",
+        "mean_error",
+        "max_velocity_ratio",
+        "velocity_violations",
+        "max_joint_step",
+        "rms_joint_acceleration",
+        "flagged_samples",
+        "rounds",
+        "fk_evaluations",
+        "solve_ms",
     ] {
         assert!(v["summary"][key].is_number(), "summary lacks {key}");
     }
     for key in ["from_t", "max_error", "mean_abs_xyz", "std_xyz"] {
-        assert!(!v["summary"]["steady_state"][key].is_null(), "steady_state lacks {key}");
+        assert!(
+            !v["summary"]["steady_state"][key].is_null(),
+            "steady_state lacks {key}"
+        );
     }
     // Velocities are the difference quotient of consecutive joints.
     let s5 = &v["samples"][5];
@@ -80,7 +105,9 @@ fn summary_is_computed_from_the_samples() {
     let max = (0..traj.len()).map(|k| traj.error(k)).fold(0.0, f64::max);
     assert_eq!(s.max_error, max);
     let from = (s.steady_state.from_t / 0.2).round() as usize;
-    let ss_max = (from..traj.len()).map(|k| traj.error(k)).fold(0.0, f64::max);
+    let ss_max = (from..traj.len())
+        .map(|k| traj.error(k))
+        .fold(0.0, f64::max);
     assert_eq!(s.steady_state.max_error, ss_max);
     assert!(s.fk_evaluations > s.rounds && s.rounds >= 150);
 }
@@ -98,7 +125,10 @@ fn cancellation_stops_a_long_plan_promptly() {
     flag.store(true, Ordering::Relaxed);
     let result = worker.join().expect("no panic");
     assert_eq!(result.err(), Some(PlanError::Cancelled));
-    assert!(start.elapsed() < Duration::from_secs(30), "cancellation was not observed");
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "cancellation was not observed"
+    );
 }
 
 #[test]
@@ -110,8 +140,15 @@ fn workspace_box_is_never_left() {
     let traj = run(&req);
     assert_within_limits(&req, &traj);
     assert!(traj.summary().flagged_samples > 0);
-    assert!(traj.warnings().iter().any(|w| w.contains("could not reach")));
-    assert!(traj.summary().max_error > 0.02, "the cut part of the circle cannot be tracked");
+    assert!(
+        traj.warnings()
+            .iter()
+            .any(|w| w.contains("could not reach"))
+    );
+    assert!(
+        traj.summary().max_error > 0.02,
+        "the cut part of the circle cannot be tracked"
+    );
 }
 
 #[test]
@@ -158,7 +195,8 @@ fn every_path_kind_plans_within_limits() {
 #[test]
 fn velocity_scale_and_robot_caps_bound_each_joint() {
     let mut req = kuka();
-    req["velocity_limit"] = json!({ "h": 5.0, "w": 1.0, "omega": 2.0, "scale": [1, 0.5, 1, 0.2, 1, 1, 0.1] });
+    req["velocity_limit"] =
+        json!({ "h": 5.0, "w": 1.0, "omega": 2.0, "scale": [1, 0.5, 1, 0.2, 1, 1, 0.1] });
     req["duration"] = json!(6.0);
     let traj = run(&req);
     assert_within_limits(&req, &traj);
@@ -169,9 +207,14 @@ fn velocity_scale_and_robot_caps_bound_each_joint() {
 fn errors_of(req: &Value) -> Vec<(String, String)> {
     let err = match PlanRequest::from_value(req) {
         Err(e) => e,
-        Ok(r) => r.validate(&library(), &Limits::default()).expect_err("request must be rejected"),
+        Ok(r) => r
+            .validate(&library(), &Limits::default())
+            .expect_err("request must be rejected"),
     };
-    err.errors.into_iter().map(|e| (e.pointer, e.message)).collect()
+    err.errors
+        .into_iter()
+        .map(|e| (e.pointer, e.message))
+        .collect()
 }
 
 fn assert_names(req: Value, pointer: &str, words: &str) {
@@ -192,23 +235,75 @@ fn bad_input_names_the_field_and_the_limit() {
     };
     assert_names(set("/robot", json!("ur-99")), "/robot", "unknown robot");
     assert_names(set("/duration", json!(-1)), "/duration", "> 0");
-    assert_names(set("/sample_interval", json!(0.07)), "/sample_interval", "whole number");
-    assert_names(set("/duration", json!(300000)), "/duration", "limit is 1000000 samples");
-    assert_names(set("/velocity_limit/w", json!(3.0)), "/velocity_limit/h", "h - |w| must be > 0");
-    assert_names(set("/velocity_limit/h", json!(-2.0)), "/velocity_limit/h", "h - |w|");
-    assert_names(set("/initial_joints", json!([0.0, 0.0])), "/initial_joints", "one angle per joint");
-    assert_names(set("/initial_joints/1", json!(3.0)), "/initial_joints/1", "within");
+    assert_names(
+        set("/sample_interval", json!(0.07)),
+        "/sample_interval",
+        "whole number",
+    );
+    assert_names(
+        set("/duration", json!(300000)),
+        "/duration",
+        "limit is 1000000 samples",
+    );
+    assert_names(
+        set("/velocity_limit/w", json!(3.0)),
+        "/velocity_limit/h",
+        "h - |w| must be > 0",
+    );
+    assert_names(
+        set("/velocity_limit/h", json!(-2.0)),
+        "/velocity_limit/h",
+        "h - |w|",
+    );
+    assert_names(
+        set("/initial_joints", json!([0.0, 0.0])),
+        "/initial_joints",
+        "one angle per joint",
+    );
+    assert_names(
+        set("/initial_joints/1", json!(3.0)),
+        "/initial_joints/1",
+        "within",
+    );
     assert_names(set("/path/diameter", json!(0)), "/path/diameter", "> 0");
     assert_names(set("/path/b", json!([1, 0, 0])), "/path/b", "perpendicular");
     assert_names(set("/path/a", json!([0, 0, 0])), "/path/a", "zero vector");
-    assert_names(set("/path/center/1", json!("x")), "/path/center/1", "invalid type");
-    assert_names(set("/path/type", json!("spiral")), "/path/type", "unknown variant");
-    assert_names(set("/solver", json!({"algorithm": "pso"})), "/solver/algorithm", "unknown algorithm");
+    assert_names(
+        set("/path/center/1", json!("x")),
+        "/path/center/1",
+        "invalid type",
+    );
+    assert_names(
+        set("/path/type", json!("spiral")),
+        "/path/type",
+        "unknown variant",
+    );
+    assert_names(
+        set("/solver", json!({"algorithm": "pso"})),
+        "/solver/algorithm",
+        "unknown algorithm",
+    );
     assert_names(set("/solver", json!({"c1": 0})), "/solver/c1", "> 0");
-    assert_names(set("/solver", json!({"max_rounds": 100000})), "/solver/max_rounds", "10000");
-    assert_names(set("/solver", json!({"explorations": 0})), "/solver/explorations", "[1, 10000]");
-    assert_names(set("/solver", json!({"algorithm": "dls", "c1": 1})), "/solver/c1", "not a parameter");
-    assert_names(set("/solver", json!({"error_band": -1e-3})), "/solver/error_band", "> 0");
+    assert_names(
+        set("/solver", json!({"max_rounds": 100000})),
+        "/solver/max_rounds",
+        "10000",
+    );
+    assert_names(
+        set("/solver", json!({"explorations": 0})),
+        "/solver/explorations",
+        "[1, 10000]",
+    );
+    assert_names(
+        set("/solver", json!({"algorithm": "dls", "c1": 1})),
+        "/solver/c1",
+        "not a parameter",
+    );
+    assert_names(
+        set("/solver", json!({"error_band": -1e-3})),
+        "/solver/error_band",
+        "> 0",
+    );
     let mut scaled = k.clone();
     scaled["velocity_limit"]["scale"] = json!([1, 1]);
     assert_names(scaled, "/velocity_limit/scale", "one factor per joint");
@@ -220,17 +315,28 @@ fn bad_input_names_the_field_and_the_limit() {
     assert_names(ws, "/workspace/max/1", "greater than");
     let mut extra = k.clone();
     extra["sample_intervall"] = json!(0.2);
-    assert_names(extra, "/sample_intervall", "unknown field `sample_intervall`");
+    assert_names(
+        extra,
+        "/sample_intervall",
+        "unknown field `sample_intervall`",
+    );
     let mut bad_robot = k.clone();
     bad_robot["robot"] = json!({ "id": "x", "name": "x", "dh": [{"d": 0, "a": 1, "alpha_deg": 0}],
         "joints": [{"name": "j", "min_deg": 10, "max_deg": -10}], "home_deg": [0] });
     let errs = errors_of(&bad_robot);
-    assert!(errs.iter().any(|(p, _)| p == "/robot/joints/0/max_deg"), "{errs:?}");
+    assert!(
+        errs.iter().any(|(p, _)| p == "/robot/joints/0/max_deg"),
+        "{errs:?}"
+    );
 }
 
 #[test]
 fn an_inline_robot_plans_like_the_built_in() {
-    let text = std::fs::read_to_string(format!("{}/robots/kuka-iiwa7-r800.json", env!("CARGO_MANIFEST_DIR"))).expect("file");
+    let text = std::fs::read_to_string(format!(
+        "{}/robots/kuka-iiwa7-r800.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("file");
     let mut inline = kuka();
     inline["robot"] = serde_json::from_str(&text).expect("json");
     assert_eq!(json_without_timing(&inline), json_without_timing(&kuka()));
@@ -238,7 +344,14 @@ fn an_inline_robot_plans_like_the_built_in() {
 
 #[test]
 fn malformed_json_is_an_error_not_a_panic() {
-    for text in ["", "{", "[1,2]", "{\"robot\": 1e999}", "null", "{\"duration\": NaN}"] {
+    for text in [
+        "",
+        "{",
+        "[1,2]",
+        "{\"robot\": 1e999}",
+        "null",
+        "{\"duration\": NaN}",
+    ] {
         assert!(PlanRequest::from_json(text).is_err(), "{text:?} accepted");
     }
 }

@@ -80,7 +80,10 @@ impl RobotDescription {
         }
         let n = self.joints.len();
         if n == 0 || n > MAX_JOINTS {
-            p.push("/joints", format!("must list 1 to {MAX_JOINTS} joints (got {n})"));
+            p.push(
+                "/joints",
+                format!("must list 1 to {MAX_JOINTS} joints (got {n})"),
+            );
         }
         if self.dh.len() != n {
             p.push(
@@ -91,7 +94,10 @@ impl RobotDescription {
         if self.home_deg.len() != n {
             p.push(
                 "/home_deg",
-                format!("must have one angle per joint ({n}), got {}", self.home_deg.len()),
+                format!(
+                    "must have one angle per joint ({n}), got {}",
+                    self.home_deg.len()
+                ),
             );
         }
         let mut links = Vec::with_capacity(n);
@@ -124,7 +130,10 @@ impl RobotDescription {
             };
             if let (Some(lo), Some(hi)) = (lo, hi) {
                 if lo >= hi {
-                    p.push(at("max_deg"), format!("must be greater than min_deg ({lo})"));
+                    p.push(
+                        at("max_deg"),
+                        format!("must be greater than min_deg ({lo})"),
+                    );
                 }
                 if let Some(speed) = speed {
                     joints.push(Joint {
@@ -144,7 +153,10 @@ impl RobotDescription {
                 if h < j.min_deg || h > j.max_deg {
                     p.push(
                         at,
-                        format!("must lie within the joint limits [{}, {}]", j.min_deg, j.max_deg),
+                        format!(
+                            "must lie within the joint limits [{}, {}]",
+                            j.min_deg, j.max_deg
+                        ),
                     );
                 }
                 home.push(h.to_radians());
@@ -195,7 +207,13 @@ mod tests {
         d.dh.pop();
         let e = d.validate().expect_err("invalid");
         let ptrs: Vec<_> = e.errors.iter().map(|e| e.pointer.as_str()).collect();
-        for want in ["/id", "/dh", "/joints/1/max_deg", "/joints/0/max_speed_deg_s", "/home_deg/1"] {
+        for want in [
+            "/id",
+            "/dh",
+            "/joints/1/max_deg",
+            "/joints/0/max_speed_deg_s",
+            "/home_deg/1",
+        ] {
             assert!(ptrs.contains(&want), "{want} missing from {ptrs:?}");
         }
     }

@@ -130,7 +130,11 @@ impl<'a> Objective<'a> {
         match self.workspace {
             Some(w) => {
                 let out = w.excess_squared(p);
-                if out > 0.0 { o + OUTSIDE_PENALTY + out } else { o }
+                if out > 0.0 {
+                    o + OUTSIDE_PENALTY + out
+                } else {
+                    o
+                }
             }
             None => o,
         }

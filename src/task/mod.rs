@@ -134,7 +134,11 @@ fn vec3(v: [f64; 3]) -> Vector3<f64> {
 
 impl PlanRequest {
     /// Checks every field and builds the task, or lists every problem found.
-    pub fn validate(&self, library: &RobotLibrary, limits: &Limits) -> Result<Task, ValidationError> {
+    pub fn validate(
+        &self,
+        library: &RobotLibrary,
+        limits: &Limits,
+    ) -> Result<Task, ValidationError> {
         let mut p = Problems::default();
         let robot = match &self.robot {
             RobotRef::Id(id) => library.get(id).or_else(|| {
@@ -165,7 +169,10 @@ impl PlanRequest {
             let hi = p.point("/workspace/max", w.max, MAX_COORDINATE_M)?;
             for i in 0..3 {
                 if lo[i] >= hi[i] {
-                    p.push(format!("/workspace/max/{i}"), format!("must be greater than /workspace/min/{i} ({})", lo[i]));
+                    p.push(
+                        format!("/workspace/max/{i}"),
+                        format!("must be greater than /workspace/min/{i} ({})", lo[i]),
+                    );
                 }
             }
             Some(Workspace::new(vec3(lo), vec3(hi)))
@@ -188,7 +195,15 @@ impl PlanRequest {
                 );
             }
         }
-        let complete = (robot, timing, path, accept_and_solver, steady, velocity, initial);
+        let complete = (
+            robot,
+            timing,
+            path,
+            accept_and_solver,
+            steady,
+            velocity,
+            initial,
+        );
         let (
             Some(robot),
             Some((_, ts, n)),
@@ -200,7 +215,10 @@ impl PlanRequest {
         ) = complete
         else {
             // Every `None` above recorded its reason.
-            return Err(p.finish().err().unwrap_or_else(|| ValidationError::one("", "invalid request")));
+            return Err(p
+                .finish()
+                .err()
+                .unwrap_or_else(|| ValidationError::one("", "invalid request")));
         };
         p.finish()?;
         let seed = self
@@ -227,9 +245,19 @@ impl PlanRequest {
 use rand::Rng as _;
 
 /// Duration, interval and sample count: `T/Ts` must be a whole number.
-fn validate_timing(p: &mut Problems, t: f64, ts: f64, limits: &Limits) -> Option<(f64, f64, usize)> {
+fn validate_timing(
+    p: &mut Problems,
+    t: f64,
+    ts: f64,
+    limits: &Limits,
+) -> Option<(f64, f64, usize)> {
     let t = p.positive("/duration", t, MAX_DURATION_S);
-    let ts = p.number("/sample_interval", ts, MIN_SAMPLE_INTERVAL_S, MAX_DURATION_S);
+    let ts = p.number(
+        "/sample_interval",
+        ts,
+        MIN_SAMPLE_INTERVAL_S,
+        MAX_DURATION_S,
+    );
     let (t, ts) = (t?, ts?);
     let steps = t / ts;
     let whole = steps.round();
@@ -312,7 +340,11 @@ fn validate_path(p: &mut Problems, req: &PathRequest, duration: f64, n: usize) -
             if times.len() != points.len() {
                 p.push(
                     "/path/times",
-                    format!("must hold one time per point ({}), got {}", points.len(), times.len()),
+                    format!(
+                        "must hold one time per point ({}), got {}",
+                        points.len(),
+                        times.len()
+                    ),
                 );
             }
             let mut ok = !points.is_empty() && times.len() == points.len();
@@ -326,9 +358,14 @@ fn validate_path(p: &mut Problems, req: &PathRequest, duration: f64, n: usize) -
                 })
                 .collect();
             for (i, &t) in times.iter().enumerate() {
-                ok &= p.number(&format!("/path/times/{i}"), t, 0.0, MAX_DURATION_S).is_some();
-                if i > 0 && t.is_finite() && !(t > times[i - 1]) {
-                    p.push(format!("/path/times/{i}"), "must be greater than the previous time");
+                ok &= p
+                    .number(&format!("/path/times/{i}"), t, 0.0, MAX_DURATION_S)
+                    .is_some();
+                if i > 0 && t.is_finite() && t <= times[i - 1] {
+                    p.push(
+                        format!("/path/times/{i}"),
+                        "must be greater than the previous time",
+                    );
                     ok = false;
                 }
             }
@@ -360,14 +397,30 @@ fn validate_path(p: &mut Problems, req: &PathRequest, duration: f64, n: usize) -
     }
 }
 
-fn validate_solver(p: &mut Problems, s: &SolverRequest, limits: &Limits) -> Option<(AcceptRule, SolverSettings)> {
+fn validate_solver(
+    p: &mut Problems,
+    s: &SolverRequest,
+    limits: &Limits,
+) -> Option<(AcceptRule, SolverSettings)> {
     use defaults::*;
-    let band = p.positive("/solver/error_band", s.error_band.unwrap_or(ERROR_BAND_M), 1.0);
-    let rounds = p.count("/solver/max_rounds", s.max_rounds.unwrap_or(MAX_ROUNDS), 1, limits.max_rounds);
+    let band = p.positive(
+        "/solver/error_band",
+        s.error_band.unwrap_or(ERROR_BAND_M),
+        1.0,
+    );
+    let rounds = p.count(
+        "/solver/max_rounds",
+        s.max_rounds.unwrap_or(MAX_ROUNDS),
+        1,
+        limits.max_rounds,
+    );
     let algorithm = s.algorithm.as_deref().unwrap_or("bas");
     let reject = |p: &mut Problems, name: &str, given: bool| {
         if given {
-            p.push(format!("/solver/{name}"), format!("is not a parameter of algorithm '{algorithm}'"));
+            p.push(
+                format!("/solver/{name}"),
+                format!("is not a parameter of algorithm '{algorithm}'"),
+            );
         }
     };
     let settings = match algorithm {
@@ -406,7 +459,10 @@ fn validate_solver(p: &mut Problems, s: &SolverRequest, limits: &Limits) -> Opti
             }))
         }
         other => {
-            p.push("/solver/algorithm", format!("unknown algorithm '{other}'; known: bas, dls"));
+            p.push(
+                "/solver/algorithm",
+                format!("unknown algorithm '{other}'; known: bas, dls"),
+            );
             None
         }
     };
@@ -419,7 +475,11 @@ fn validate_solver(p: &mut Problems, s: &SolverRequest, limits: &Limits) -> Opti
     ))
 }
 
-fn validate_velocity(p: &mut Problems, v: &VelocityLimitRequest, robot: &Robot) -> Option<VelocityProfile> {
+fn validate_velocity(
+    p: &mut Problems,
+    v: &VelocityLimitRequest,
+    robot: &Robot,
+) -> Option<VelocityProfile> {
     let h = p.number("/velocity_limit/h", v.h, -MAX_RATE, MAX_RATE);
     let w = p.number("/velocity_limit/w", v.w, -MAX_RATE, MAX_RATE);
     let omega = p.number("/velocity_limit/omega", v.omega, -MAX_RATE, MAX_RATE);
@@ -429,7 +489,9 @@ fn validate_velocity(p: &mut Problems, v: &VelocityLimitRequest, robot: &Robot) 
     if floor <= 0.0 {
         p.push(
             "/velocity_limit/h",
-            format!("h - |w| must be > 0 so that the limit stays positive at all times (got {floor})"),
+            format!(
+                "h - |w| must be > 0 so that the limit stays positive at all times (got {floor})"
+            ),
         );
     }
     let dof = robot.dof();
@@ -442,10 +504,10 @@ fn validate_velocity(p: &mut Problems, v: &VelocityLimitRequest, robot: &Robot) 
             None
         }
         Some(s) => {
-            let ok = s
-                .iter()
-                .enumerate()
-                .all(|(i, &f)| p.positive(&format!("/velocity_limit/scale/{i}"), f, 1e6).is_some());
+            let ok = s.iter().enumerate().all(|(i, &f)| {
+                p.positive(&format!("/velocity_limit/scale/{i}"), f, 1e6)
+                    .is_some()
+            });
             ok.then(|| s.clone())
         }
         None => Some(vec![1.0; dof]),
@@ -464,7 +526,12 @@ fn validate_initial(p: &mut Problems, q: Option<&[f64]>, robot: &Robot) -> Optio
     if q.len() != robot.dof() {
         p.push(
             "/initial_joints",
-            format!("must hold one angle per joint of '{}' ({}), got {}", robot.id(), robot.dof(), q.len()),
+            format!(
+                "must hold one angle per joint of '{}' ({}), got {}",
+                robot.id(),
+                robot.dof(),
+                q.len()
+            ),
         );
         return None;
     }

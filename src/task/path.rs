@@ -94,7 +94,11 @@ mod tests {
     #[test]
     fn polyline_interpolates_and_holds_ends() {
         let p = Path::Polyline {
-            points: vec![Vector3::zeros(), Vector3::new(1.0, 0.0, 0.0), Vector3::new(1.0, 2.0, 0.0)],
+            points: vec![
+                Vector3::zeros(),
+                Vector3::new(1.0, 0.0, 0.0),
+                Vector3::new(1.0, 2.0, 0.0),
+            ],
             times: vec![1.0, 2.0, 4.0],
         };
         assert_eq!(p.at(0, 0.0), Vector3::zeros());

@@ -13,7 +13,8 @@ pub fn library() -> RobotLibrary {
 
 pub fn example(name: &str) -> Value {
     let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
-    serde_json::from_str(&std::fs::read_to_string(path).expect("example exists")).expect("example is JSON")
+    serde_json::from_str(&std::fs::read_to_string(path).expect("example exists"))
+        .expect("example is JSON")
 }
 
 pub fn task(request: &Value) -> Task {
@@ -58,14 +59,24 @@ pub fn assert_within_limits(request: &Value, traj: &Trajectory) -> usize {
     for k in 0..traj.len() {
         let q = traj.joints(k);
         for (i, j) in robot.joints().iter().enumerate() {
-            assert!(q[i] >= j.min && q[i] <= j.max, "sample {k} joint {i} = {} outside [{}, {}]", q[i], j.min, j.max);
+            assert!(
+                q[i] >= j.min && q[i] <= j.max,
+                "sample {k} joint {i} = {} outside [{}, {}]",
+                q[i],
+                j.min,
+                j.max
+            );
         }
         if let Some(ws) = request.get("workspace") {
             let p = traj.position(k);
             for ax in 0..3 {
                 let lo = ws["min"][ax].as_f64().expect("min");
                 let hi = ws["max"][ax].as_f64().expect("max");
-                assert!(p[ax] >= lo && p[ax] <= hi, "sample {k} leaves the workspace on axis {ax}: {}", p[ax]);
+                assert!(
+                    p[ax] >= lo && p[ax] <= hi,
+                    "sample {k} leaves the workspace on axis {ax}: {}",
+                    p[ax]
+                );
             }
         }
         if k == 0 {
@@ -80,12 +91,20 @@ pub fn assert_within_limits(request: &Value, traj: &Trajectory) -> usize {
                 limit = limit.min(cap);
             }
             let step = (q[i] - prev[i]).abs();
-            assert!(step <= ts * limit, "step {k} joint {i}: |Δθ| = {step} > Ts·limit = {}", ts * limit);
+            assert!(
+                step <= ts * limit,
+                "step {k} joint {i}: |Δθ| = {step} > Ts·limit = {}",
+                ts * limit
+            );
         }
     }
     let s = traj.summary();
     assert_eq!(s.velocity_violations, 0);
-    assert!(s.max_velocity_ratio <= 1.0, "max_velocity_ratio {}", s.max_velocity_ratio);
+    assert!(
+        s.max_velocity_ratio <= 1.0,
+        "max_velocity_ratio {}",
+        s.max_velocity_ratio
+    );
     traj.len()
 }
 

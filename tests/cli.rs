@@ -1,0 +1,95 @@
+//! The command line, run as a real process.
+
+use std::process::Command;
+
+fn basplan(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_basplan"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("binary runs")
+}
+
+#[test]
+fn plan_writes_the_trajectory_json() {
+    let out = basplan(&["plan", "examples/paper-case2-iiwa7.json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    assert_eq!(v["samples"].as_array().map(Vec::len), Some(151));
+    assert_eq!(v["summary"]["velocity_violations"], 0);
+    assert!(
+        !String::from_utf8_lossy(&out.stdout).contains("null"),
+        "no NaN may leave as null"
+    );
+}
+
+#[test]
+fn plan_out_file_and_summary() {
+    let dir = std::env::temp_dir().join(format!("basplan-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp dir");
+    let file = dir.join("plan.json");
+    let f = file.to_str().expect("utf-8 path");
+    let out = basplan(&[
+        "plan",
+        "examples/paper-case1-five-link.json",
+        "--summary",
+        "--out",
+        f,
+    ]);
+    assert!(out.status.success());
+    assert!(out.stdout.is_empty());
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).expect("written")).expect("JSON");
+    assert!(v["steady_state"]["max_error"].as_f64().expect("number") <= 2e-5);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_request_prints_one_line_naming_the_field() {
+    let dir = std::env::temp_dir().join(format!("basplan-cli-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp dir");
+    let file = dir.join("bad.json");
+    let mut req: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string("examples/paper-case2-iiwa7.json").expect("example"),
+    )
+    .expect("json");
+    req["solver"]["c1"] = serde_json::json!(-3);
+    std::fs::write(&file, req.to_string()).expect("write");
+    let out = basplan(&["plan", file.to_str().expect("path")]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("/solver/c1") && err.contains("> 0"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+    let missing = basplan(&["plan", "no-such-file.json"]);
+    assert!(!missing.status.success());
+}
+
+#[test]
+fn robots_lists_the_built_in_library() {
+    let out = basplan(&["robots"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let ids: Vec<_> = v
+        .as_array()
+        .expect("array")
+        .iter()
+        .map(|r| r["id"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(
+        ids,
+        ["five-link-planar", "kuka-iiwa7-r800", "kuka-iiwa14-r820"]
+    );
+    assert_eq!(v[1]["dof"], 7);
+    assert_eq!(v[1]["joints"][0]["name"], "A1");
+    assert!(
+        v[1]["sources"]["max_speeds"]
+            .as_str()
+            .expect("source")
+            .contains("98")
+    );
+}
