@@ -20,6 +20,7 @@ use crate::robot::{Robot, RobotLibrary};
 use crate::solve::{AcceptRule, BasParams, DlsParams, SolverSettings};
 use crate::validation::{Problems, ValidationError};
 use nalgebra::Vector3;
+use rand::Rng as _;
 use std::sync::Arc;
 
 /// Largest coordinate accepted anywhere in a path or workspace (m).
@@ -242,8 +243,6 @@ impl PlanRequest {
     }
 }
 
-use rand::Rng as _;
-
 /// Duration, interval and sample count: `T/Ts` must be a whole number.
 fn validate_timing(
     p: &mut Problems,
@@ -347,16 +346,8 @@ fn validate_path(p: &mut Problems, req: &PathRequest, duration: f64, n: usize) -
                     ),
                 );
             }
+            let pts = validate_points(p, points);
             let mut ok = !points.is_empty() && times.len() == points.len();
-            let pts: Vec<_> = points
-                .iter()
-                .enumerate()
-                .filter_map(|(i, pt)| {
-                    let v = p.point(&format!("/path/points/{i}"), *pt, M);
-                    ok &= v.is_some();
-                    v.map(vec3)
-                })
-                .collect();
             for (i, &t) in times.iter().enumerate() {
                 ok &= p
                     .number(&format!("/path/times/{i}"), t, 0.0, MAX_DURATION_S)
@@ -369,7 +360,8 @@ fn validate_path(p: &mut Problems, req: &PathRequest, duration: f64, n: usize) -
                     ok = false;
                 }
             }
-            ok.then(|| Path::Polyline {
+            let pts = pts.filter(|_| ok)?;
+            Some(Path::Polyline {
                 points: pts,
                 times: times.clone(),
             })
@@ -382,19 +374,19 @@ fn validate_path(p: &mut Problems, req: &PathRequest, duration: f64, n: usize) -
                 );
                 return None;
             }
-            let mut ok = true;
-            let pts: Vec<_> = points
-                .iter()
-                .enumerate()
-                .filter_map(|(i, pt)| {
-                    let v = p.point(&format!("/path/points/{i}"), *pt, M);
-                    ok &= v.is_some();
-                    v.map(vec3)
-                })
-                .collect();
-            ok.then_some(Path::Samples(pts))
+            validate_points(p, points).map(Path::Samples)
         }
     }
+}
+
+/// Every point of `/path/points`, or `None` (with the bad ones recorded).
+fn validate_points(p: &mut Problems, points: &[[f64; 3]]) -> Option<Vec<Vector3<f64>>> {
+    let checked: Vec<_> = points
+        .iter()
+        .enumerate()
+        .map(|(i, pt)| p.point(&format!("/path/points/{i}"), *pt, MAX_COORDINATE_M))
+        .collect();
+    checked.into_iter().map(|v| v.map(vec3)).collect()
 }
 
 fn validate_solver(
