@@ -25,6 +25,8 @@ use std::sync::Arc;
 
 /// Largest coordinate accepted anywhere in a path or workspace (m).
 pub const MAX_COORDINATE_M: f64 = 1_000.0;
+/// Most vertices in a polyline path.
+const MAX_POLYLINE_POINTS: usize = 100_000;
 /// Longest duration accepted (s): about 11.5 days.
 const MAX_DURATION_S: f64 = 1e6;
 /// Shortest sample interval accepted (s).
@@ -333,8 +335,14 @@ fn validate_path(p: &mut Problems, req: &PathRequest, duration: f64, n: usize) -
             })
         }
         PathRequest::Polyline(PolylineRequest { points, times }) => {
-            if points.is_empty() {
-                p.push("/path/points", "must hold at least one point");
+            if points.is_empty() || points.len() > MAX_POLYLINE_POINTS {
+                p.push(
+                    "/path/points",
+                    format!(
+                        "must hold 1 to {MAX_POLYLINE_POINTS} points (got {})",
+                        points.len()
+                    ),
+                );
             }
             if times.len() != points.len() {
                 p.push(
@@ -347,7 +355,9 @@ fn validate_path(p: &mut Problems, req: &PathRequest, duration: f64, n: usize) -
                 );
             }
             let pts = validate_points(p, points);
-            let mut ok = !points.is_empty() && times.len() == points.len();
+            let mut ok = !points.is_empty()
+                && points.len() <= MAX_POLYLINE_POINTS
+                && times.len() == points.len();
             for (i, &t) in times.iter().enumerate() {
                 ok &= p
                     .number(&format!("/path/times/{i}"), t, 0.0, MAX_DURATION_S)
