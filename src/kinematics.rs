@@ -210,8 +210,12 @@ impl DhChain {
                 Twist::General { cos, sin } => (y * cos - z * sin, y * sin + z * cos),
             };
             x += link.a;
-            let (s, c) = sin_cos(qi + link.theta_offset);
-            (x, y) = (x * c - y * s, x * s + y * c);
+            // A point on the joint axis does not move with the joint (the iiwa's flange
+            // centre and A7): skip its trigonometry.
+            if x != 0.0 || y != 0.0 {
+                let (s, c) = sin_cos(qi + link.theta_offset);
+                (x, y) = (x * c - y * s, x * s + y * c);
+            }
             z += link.d;
         }
         Vector3::new(x, y, z)

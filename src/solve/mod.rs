@@ -150,8 +150,10 @@ impl<'a> Objective<'a> {
     /// `out = R(base + scale·dir)`: a point along `dir`, clamped into the box (eq. 10).
     #[inline]
     pub fn clamped_step(&self, base: &[f64], dir: &[f64], scale: f64, out: &mut [f64]) {
-        for i in 0..out.len() {
-            out[i] = (base[i] + scale * dir[i]).clamp(self.lower[i], self.upper[i]);
+        let bounds = self.lower.iter().zip(self.upper);
+        for (((o, &b), &d), (&lo, &hi)) in out.iter_mut().zip(base).zip(dir).zip(bounds) {
+            // max/min rather than clamp: clamp panics on lo > hi, which validation excludes.
+            *o = (b + scale * d).max(lo).min(hi);
         }
     }
 
