@@ -7,9 +7,9 @@ use serde_json::json;
 
 const SEEDS: [u64; 6] = [1, 2, 3, 42, 1234, 987_654_321];
 
-#[test]
-fn case1_five_link_planar_reaches_2e_5_within_limits() {
-    let req = example("paper-case1-five-link.json");
+/// Plans `file` with BAS for every seed and holds the steady-state error to `bound`.
+fn assert_case_over_seeds(file: &str, bound: f64) {
+    let req = example(file);
     for seed in SEEDS {
         let req = with_solver(&req, json!({ "algorithm": "bas", "seed": seed }));
         let traj = run(&req);
@@ -17,28 +17,22 @@ fn case1_five_link_planar_reaches_2e_5_within_limits() {
         assert_within_limits(&req, &traj);
         let ss = &traj.summary().steady_state;
         assert!(
-            ss.max_error <= 2e-5,
-            "seed {seed}: steady-state max error {}",
+            ss.max_error <= bound,
+            "{file} seed {seed}: steady-state max error {}",
             ss.max_error
         );
-        assert_eq!(traj.summary().flagged_samples, 0, "seed {seed}");
+        assert_eq!(traj.summary().flagged_samples, 0, "{file} seed {seed}");
     }
 }
 
 #[test]
+fn case1_five_link_planar_reaches_2e_5_within_limits() {
+    assert_case_over_seeds("paper-case1-five-link.json", 2e-5);
+}
+
+#[test]
 fn case2_iiwa7_reaches_1e_5_within_limits() {
-    let req = example("paper-case2-iiwa7.json");
-    for seed in SEEDS {
-        let req = with_solver(&req, json!({ "algorithm": "bas", "seed": seed }));
-        let traj = run(&req);
-        assert_within_limits(&req, &traj);
-        let ss = &traj.summary().steady_state;
-        assert!(
-            ss.max_error <= 1e-5,
-            "seed {seed}: steady-state max error {}",
-            ss.max_error
-        );
-    }
+    assert_case_over_seeds("paper-case2-iiwa7.json", 1e-5);
 }
 
 #[test]
