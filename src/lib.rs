@@ -6,6 +6,8 @@
 //! the paper's Algorithm 1, and the result is a [`Trajectory`] with its summary. This
 //! library has no web dependency; the HTTP service and the CLI translate to and from it.
 
+#[cfg(feature = "server")]
+pub mod http;
 pub mod kinematics;
 pub mod plan;
 pub mod robot;
@@ -15,7 +17,7 @@ pub mod trajectory;
 mod validation;
 
 pub use plan::{PlanError, plan};
-pub use robot::{Robot, RobotLibrary};
+pub use robot::{Robot, RobotInfo, RobotLibrary};
 pub use task::{Limits, PlanRequest, Task};
 pub use trajectory::{Summary, Trajectory};
 pub use validation::{FieldError, ValidationError};

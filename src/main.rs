@@ -1,22 +1,37 @@
-//! The `basplan` command line: thin over the library.
+//! The `basplan` command line: thin over the library. Without a subcommand it serves
+//! HTTP with the built-in robots and default settings.
 
+use basplan::http::{self, StoreBounds};
 use basplan::{Limits, PlanRequest, RobotLibrary};
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::io::Write;
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
+use std::time::Duration;
 
 /// Joint trajectories for redundant robot arms by Beetle Antennae Search.
 #[derive(Parser)]
-#[command(version, about)]
+#[command(version, about, args_conflicts_with_subcommands = true)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+    /// Server settings when no subcommand is given.
+    #[command(flatten)]
+    serve: ServeArgs,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Serve the HTTP API (the default when no subcommand is given).
+    Serve(ServeArgs),
+    /// Print the OpenAPI document (what `openapi/openapi.json` holds).
+    Openapi {
+        /// Write it here instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Plan a trajectory from a request file (JSON) and write the trajectory JSON.
     Plan {
         /// The plan request (see examples/); `-` reads standard input.
@@ -32,6 +47,94 @@ enum Command {
     Robots,
 }
 
+/// Server settings; every flag also reads an environment variable.
+#[derive(Args, Clone)]
+struct ServeArgs {
+    /// Address to listen on.
+    #[arg(long, env = "BASPLAN_BIND", default_value = "127.0.0.1:8080")]
+    bind: SocketAddr,
+    /// Concurrent solves (default: the number of cores); more are refused with 503.
+    #[arg(long, env = "BASPLAN_WORKERS", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    workers: Option<u16>,
+    /// Bearer token required on /v1/*; prefer the environment variable to the flag,
+    /// which other users can see in the process list.
+    #[arg(long, env = "BASPLAN_TOKEN", hide_env_values = true)]
+    token: Option<String>,
+    /// Origins allowed by CORS (repeat or comma-separate); none by default.
+    #[arg(
+        long = "cors-origin",
+        env = "BASPLAN_CORS_ORIGINS",
+        value_delimiter = ','
+    )]
+    cors_origins: Vec<String>,
+    /// Log format.
+    #[arg(long, env = "BASPLAN_LOG_FORMAT", value_enum, default_value_t = LogFormat::Plain)]
+    log_format: LogFormat,
+    /// Largest request body (bytes).
+    #[arg(long, env = "BASPLAN_MAX_BODY_BYTES", default_value_t = 1 << 20)]
+    max_body_bytes: usize,
+    /// Most samples in one plan.
+    #[arg(long, env = "BASPLAN_MAX_SAMPLES", default_value_t = 100_000)]
+    max_samples: usize,
+    /// Highest solver.max_rounds a request may ask for.
+    #[arg(long, env = "BASPLAN_MAX_ROUNDS", default_value_t = 10_000)]
+    max_rounds: u64,
+    /// Most plans kept in the store (oldest evicted first).
+    #[arg(long, env = "BASPLAN_STORE_PLANS", default_value_t = 1_000)]
+    store_plans: usize,
+    /// Most bytes of plans kept in the store (oldest evicted first).
+    #[arg(long, env = "BASPLAN_STORE_BYTES", default_value_t = 512 << 20)]
+    store_bytes: usize,
+    /// Longest solve (s) before it is stopped with a 503.
+    #[arg(long, env = "BASPLAN_SOLVE_TIMEOUT_S", default_value_t = 120.0)]
+    solve_timeout_s: f64,
+    /// Longest pause (s) while a client sends its body before a 408.
+    #[arg(long, env = "BASPLAN_BODY_TIMEOUT_S", default_value_t = 10.0)]
+    body_timeout_s: f64,
+    /// Grace period (s) for open requests after SIGTERM or Ctrl-C.
+    #[arg(long, env = "BASPLAN_GRACE_S", default_value_t = 10.0)]
+    grace_s: f64,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LogFormat {
+    /// Human-readable lines.
+    Plain,
+    /// One JSON object per line.
+    Json,
+}
+
+impl ServeArgs {
+    fn config(&self) -> Result<http::Config, String> {
+        let seconds = |name: &str, v: f64| {
+            Duration::try_from_secs_f64(v)
+                .ok()
+                .filter(|d| !d.is_zero())
+                .ok_or_else(|| format!("--{name} must be a positive number of seconds (got {v})"))
+        };
+        let defaults = http::Config::default();
+        Ok(http::Config {
+            bind: self.bind,
+            workers: self.workers.map_or(defaults.workers, usize::from),
+            limits: Limits {
+                max_samples: self.max_samples,
+                max_rounds: self.max_rounds,
+                ..defaults.limits
+            },
+            max_body_bytes: self.max_body_bytes,
+            store: StoreBounds {
+                max_plans: self.store_plans,
+                max_bytes: self.store_bytes,
+            },
+            solve_timeout: seconds("solve-timeout-s", self.solve_timeout_s)?,
+            body_timeout: seconds("body-timeout-s", self.body_timeout_s)?,
+            token: self.token.clone().filter(|t| !t.is_empty()),
+            cors_origins: self.cors_origins.clone(),
+            grace: seconds("grace-s", self.grace_s)?,
+        })
+    }
+}
+
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
@@ -44,7 +147,19 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<(), String> {
     let library = RobotLibrary::built_in()?;
-    match cli.command {
+    match cli.command.unwrap_or(Command::Serve(cli.serve)) {
+        Command::Serve(args) => serve(&args, library),
+        Command::Openapi { out } => {
+            let text = http::openapi_json();
+            match out {
+                Some(path) => {
+                    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
+                }
+                None => std::io::stdout()
+                    .write_all(text.as_bytes())
+                    .map_err(|e| format!("stdout: {e}")),
+            }
+        }
         Command::Robots => {
             let infos: Vec<_> = library.iter().map(|r| r.info()).collect();
             write_json(None, &infos)
@@ -77,6 +192,52 @@ fn run(cli: Cli) -> Result<(), String> {
                 write_json(out, &traj)
             }
         }
+    }
+}
+
+/// Runs the server until SIGTERM or Ctrl-C, then exits within the grace period.
+fn serve(args: &ServeArgs, library: RobotLibrary) -> Result<(), String> {
+    let config = args.config()?;
+    init_logging(args.log_format);
+    let grace = config.grace;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .max_blocking_threads(config.workers * 2 + 4)
+        .build()
+        .map_err(|e| format!("runtime: {e}"))?;
+    let result = runtime.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(config.bind)
+            .await
+            .map_err(|e| format!("cannot listen on {}: {e}", config.bind))?;
+        let addr = listener.local_addr().map_err(|e| e.to_string())?;
+        if config.token.is_none() {
+            tracing::warn!("no token configured (--token / BASPLAN_TOKEN): /v1 is open to anyone who can reach {addr}");
+        }
+        tracing::info!(%addr, workers = config.workers, robots = ?library.ids(), "basplan listening");
+        let state = http::AppState::new(config, library);
+        http::serve(listener, state, http::shutdown_signal())
+            .await
+            .map_err(|e| e.to_string())
+    });
+    // Solves of dropped requests stop within one sample; do not wait longer than grace.
+    runtime.shutdown_timeout(grace);
+    tracing::info!("stopped");
+    result
+}
+
+fn init_logging(format: LogFormat) {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    match format {
+        LogFormat::Plain => builder.init(),
+        LogFormat::Json => builder
+            .json()
+            .flatten_event(true)
+            .with_current_span(true)
+            .init(),
     }
 }
 

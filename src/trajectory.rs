@@ -31,6 +31,7 @@ pub struct Trajectory {
 
 /// Figures of merit over a whole trajectory.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct Summary {
     /// Largest position error over all samples, sample 0 included (m).
     pub max_error: f64,
@@ -59,6 +60,7 @@ pub struct Summary {
 
 /// Error statistics from `from_t` to the end.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct SteadyState {
     /// Start of the window (s).
     pub from_t: f64,
@@ -290,6 +292,52 @@ impl Trajectory {
             *v = (*v / m as f64).sqrt();
         }
         st
+    }
+
+    /// Adds a warning for the user (e.g. from a layer that could not store the plan).
+    pub fn add_warning(&mut self, warning: impl Into<String>) {
+        self.warnings.push(warning.into());
+    }
+
+    /// Bytes this trajectory holds on the heap: what a bounded plan store counts.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.joints.capacity() * size_of::<f64>()
+            + self.velocity_limit.capacity() * size_of::<f64>()
+            + self.error.capacity() * size_of::<f64>()
+            + (self.position.capacity() + self.target.capacity()) * size_of::<[f64; 3]>()
+            + self.flagged.capacity()
+            + self
+                .joint_names
+                .iter()
+                .map(|n| n.capacity() + size_of::<String>())
+                .sum::<usize>()
+            + self
+                .warnings
+                .iter()
+                .map(|w| w.capacity() + size_of::<String>())
+                .sum::<usize>()
+            + self.robot.capacity()
+    }
+
+    /// Writes the plan as CSV for spreadsheets and MATLAB: a header row
+    /// `t,q1..qn,x,y,z,error`, then one row per sample (s, rad, m). Numbers are written
+    /// in Rust's shortest round-trip form, so reading them back gives the same values.
+    pub fn write_csv<W: std::io::Write>(&self, mut out: W) -> std::io::Result<()> {
+        out.write_all(b"t")?;
+        for i in 1..=self.dof {
+            write!(out, ",q{i}")?;
+        }
+        out.write_all(b",x,y,z,error\n")?;
+        for k in 0..self.len() {
+            write!(out, "{}", self.t(k))?;
+            for q in self.joints(k) {
+                write!(out, ",{q}")?;
+            }
+            let [x, y, z] = self.position[k];
+            writeln!(out, ",{x},{y},{z},{}", self.error[k])?;
+        }
+        Ok(())
     }
 
     /// Whether every number in the trajectory is finite (the JSON writer must never see

@@ -6,6 +6,7 @@ use std::fmt;
 
 /// One bad field: where it is and what is wrong with it.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct FieldError {
     /// JSON pointer to the field, e.g. `/solver/c1` or `/path/center/2`.
     pub pointer: String,

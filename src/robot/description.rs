@@ -16,6 +16,7 @@ const MAX_SPEED_DEG_S: f64 = 36_000.0;
 /// A robot as written in a file: standard DH rows, joints with limits, home pose, sources.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct RobotDescription {
     /// Identifier: lowercase letters, digits and `-`.
     pub id: String,
@@ -35,6 +36,7 @@ pub struct RobotDescription {
 /// One standard-DH row: `Rz(θ + theta_offset) Tz(d) Tx(a) Rx(alpha)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct DhRow {
     /// Offset along the previous z (m).
     pub d: f64,
@@ -50,6 +52,7 @@ pub struct DhRow {
 /// One joint's name and limits as a datasheet gives them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct JointDescription {
     /// Manufacturer's joint name.
     pub name: String,

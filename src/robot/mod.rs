@@ -19,6 +19,7 @@ pub const MAX_JOINTS: usize = 32;
 
 /// One revolute joint, in radians.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct Joint {
     /// Manufacturer's joint name (e.g. `A1`).
     pub name: String,
@@ -90,6 +91,7 @@ impl Robot {
 
 /// A robot as data, for listings (`basplan robots`, `GET /v1/robots`). Angles in rad.
 #[derive(Debug, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct RobotInfo<'a> {
     /// Identifier to use in a plan request.
     pub id: &'a str,

@@ -11,14 +11,17 @@ use std::fmt;
 /// A request to plan one trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct PlanRequest {
     /// A built-in robot by id, or an inline robot in the `robots/` file schema.
     pub robot: RobotRef,
     /// The desired end-effector path.
     pub path: PathRequest,
     /// Total time T (s).
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1e6))]
     pub duration: f64,
     /// Sample interval Ts (s); the plan has `T/Ts + 1` samples.
+    #[cfg_attr(feature = "server", schema(minimum = 1e-4, maximum = 1e6))]
     pub sample_interval: f64,
     /// The velocity limit φ(t) of eq. 7.
     pub velocity_limit: VelocityLimitRequest,
@@ -30,6 +33,7 @@ pub struct PlanRequest {
     pub initial_joints: Option<Vec<f64>>,
     /// Start of the steady-state window for the summary (s); default a fifth of T.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1e6))]
     pub steady_state_from: Option<f64>,
     /// Which solver, its seed and parameters; defaults to BAS with the paper's settings.
     #[serde(default)]
@@ -39,6 +43,7 @@ pub struct PlanRequest {
 /// A robot named by id, or described inline.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub enum RobotRef {
     /// Id of a built-in robot.
     Id(String),
@@ -71,6 +76,7 @@ impl<'de> Deserialize<'de> for RobotRef {
 /// A path as requested; see [`super::Path`] for the meaning of each kind.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub enum PathRequest {
     /// Eq. 14 circle.
     Circle(CircleRequest),
@@ -85,10 +91,12 @@ pub enum PathRequest {
 /// Eq. 14: `center + (D/2)cos(2πt/period)·a + (D/2)sin(2πt/period)·b`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct CircleRequest {
     /// Centre p0 (m).
     pub center: [f64; 3],
     /// Diameter D (m).
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1000.0))]
     pub diameter: f64,
     /// First direction (any length; normalised).
     pub a: [f64; 3],
@@ -96,12 +104,14 @@ pub struct CircleRequest {
     pub b: [f64; 3],
     /// Time of one revolution (s); default the duration.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1e6))]
     pub period: Option<f64>,
 }
 
 /// A straight line from `from` at t = 0 to `to` at t = T.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct LineRequest {
     /// Start (m).
     pub from: [f64; 3],
@@ -112,6 +122,7 @@ pub struct LineRequest {
 /// Vertices at times, linear in between.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct PolylineRequest {
     /// Vertices (m).
     pub points: Vec<[f64; 3]>,
@@ -122,6 +133,7 @@ pub struct PolylineRequest {
 /// Explicit targets, one per sample.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct SamplesRequest {
     /// Targets (m), sample 0 first.
     pub points: Vec<[f64; 3]>,
@@ -130,14 +142,18 @@ pub struct SamplesRequest {
 /// Eq. 7 parameters: `φ(t) = h + w·sin(ω t)` rad/s, optionally scaled per joint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct VelocityLimitRequest {
     /// Mean limit H (rad/s).
+    #[cfg_attr(feature = "server", schema(minimum = -1e4, maximum = 1e4))]
     pub h: f64,
     /// Amplitude W (rad/s); 0 for a constant limit.
     #[serde(default)]
+    #[cfg_attr(feature = "server", schema(minimum = -1e4, maximum = 1e4))]
     pub w: f64,
     /// Angular frequency ω (rad/s).
     #[serde(default)]
+    #[cfg_attr(feature = "server", schema(minimum = -1e4, maximum = 1e4))]
     pub omega: f64,
     /// Per-joint factor on φ(t); default 1 for every joint.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -147,6 +163,7 @@ pub struct VelocityLimitRequest {
 /// Workspace corners (m).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct WorkspaceRequest {
     /// Lower corner.
     pub min: [f64; 3],
@@ -158,15 +175,18 @@ pub struct WorkspaceRequest {
 /// are rejected by validation; absent ones take the documented defaults.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct SolverRequest {
     /// `bas` (default) or `dls`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(value_type = String, pattern = "^(bas|dls)$"))]
     pub algorithm: Option<String>,
     /// Seed of the ChaCha8 generator; random (and echoed) when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
     /// Accept a sample whose error is at most this (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1.0))]
     pub error_band: Option<f64>,
     /// Start each sample from the constant-velocity prediction (default true); false is
     /// the paper's plain Algorithm 1, which starts from the previous sample.
@@ -174,21 +194,27 @@ pub struct SolverRequest {
     pub predict: Option<bool>,
     /// Most solver rounds per sample before the best is taken and the sample flagged.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 1, maximum = 10000))]
     pub max_rounds: Option<u64>,
     /// BAS: antenna length factor c1 (eq. 12).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1000.0))]
     pub c1: Option<f64>,
     /// BAS: step factor c2 (eq. 13).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1000.0))]
     pub c2: Option<f64>,
     /// BAS: explorations n per round.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 1, maximum = 10000))]
     pub explorations: Option<u64>,
     /// DLS: damping μ (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 10.0))]
     pub damping: Option<f64>,
     /// DLS: Gauss–Newton iterations per round.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 1, maximum = 1000))]
     pub iterations: Option<u64>,
 }
 
@@ -205,10 +231,10 @@ impl PlanRequest {
         typed(value, "").map_err(|e| {
             // serde buffers an internally tagged enum before reading it, which loses the
             // position inside; read the path again as its own variant to recover it.
-            if e.errors[0].pointer == "/path" {
-                if let Some(inner) = path_variant_error(&value["path"]) {
-                    return inner;
-                }
+            if e.errors[0].pointer == "/path"
+                && let Some(inner) = path_variant_error(&value["path"])
+            {
+                return inner;
             }
             e
         })
@@ -221,8 +247,17 @@ fn typed<T: serde::de::DeserializeOwned>(
     prefix: &str,
 ) -> Result<T, crate::ValidationError> {
     serde_path_to_error::deserialize(value).map_err(|e| {
-        let pointer = format!("{prefix}{}", json_pointer(e.path()));
-        crate::ValidationError::one(pointer, e.inner().to_string())
+        let mut pointer = format!("{prefix}{}", json_pointer(e.path()));
+        let message = e.inner().to_string();
+        // serde names a missing field in words, at its parent; point at the field.
+        if let Some(field) = message
+            .strip_prefix("missing field `")
+            .and_then(|m| m.strip_suffix('`'))
+        {
+            pointer.push('/');
+            pointer.push_str(field);
+        }
+        crate::ValidationError::one(pointer, message)
     })
 }
 

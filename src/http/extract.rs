@@ -1,0 +1,102 @@
+//! Request extraction with problem+json rejections. axum's `Json` answers its rejections
+//! in plain text and loses the field position; this extractor checks the media type
+//! (415), the size (413, through `DefaultBodyLimit`), the JSON syntax (400) and the shape
+//! (422 with a JSON pointer), in that order.
+
+use super::AppState;
+use super::problem::Problem;
+use crate::PlanRequest;
+use axum::extract::{FromRequest, Request};
+use axum::http::{StatusCode, header};
+
+/// A plan request body, parsed but not yet validated against the robot library.
+pub struct PlanBody(pub PlanRequest);
+
+impl FromRequest<AppState> for PlanBody {
+    type Rejection = Problem;
+
+    async fn from_request(req: Request, state: &AppState) -> Result<Self, Problem> {
+        require_json(req.headers())?;
+        let limit = state.config.max_body_bytes;
+        let too_large = || {
+            Problem::new(
+                StatusCode::PAYLOAD_TOO_LARGE,
+                "body-too-large",
+                "Body too large",
+                format!("the body exceeds the limit of {limit} bytes (--max-body-bytes)"),
+            )
+        };
+        // Refuse a declared oversize body before reading any of it.
+        let declared = req
+            .headers()
+            .get(header::CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok()?.parse::<u64>().ok());
+        if declared.is_some_and(|n| n > limit as u64) {
+            return Err(too_large());
+        }
+        let bytes = axum::body::to_bytes(req.into_body(), limit)
+            .await
+            .map_err(|e| {
+                let mut source: Option<&dyn std::error::Error> = Some(&e);
+                while let Some(s) = source {
+                    if s.is::<http_body_util::LengthLimitError>() {
+                        return too_large();
+                    }
+                    if s.is::<tower_http::timeout::TimeoutError>() {
+                        return Problem::new(
+                            StatusCode::REQUEST_TIMEOUT,
+                            "body-timeout",
+                            "Body too slow",
+                            "the body stalled for longer than the body timeout (--body-timeout-s)",
+                        );
+                    }
+                    source = s.source();
+                }
+                Problem::new(
+                    StatusCode::BAD_REQUEST,
+                    "bad-body",
+                    "Unreadable body",
+                    format!("the body could not be read: {e}"),
+                )
+            })?;
+        let value: serde_json::Value = serde_json::from_slice(&bytes)
+            .map_err(|e| Problem::malformed(format!("the body is not valid JSON: {e}")))?;
+        PlanRequest::from_value(&value)
+            .map(PlanBody)
+            .map_err(Problem::validation)
+    }
+}
+
+/// `application/json` or any `application/*+json`, with or without parameters.
+fn require_json(headers: &axum::http::HeaderMap) -> Result<(), Problem> {
+    let unsupported = |detail: String| {
+        Problem::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported-media-type",
+            "Unsupported media type",
+            detail,
+        )
+    };
+    let Some(ct) = headers.get(header::CONTENT_TYPE) else {
+        return Err(unsupported(
+            "the body must be sent with Content-Type: application/json".into(),
+        ));
+    };
+    let essence = ct
+        .to_str()
+        .unwrap_or("")
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    let json = essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"));
+    if json {
+        Ok(())
+    } else {
+        Err(unsupported(format!(
+            "Content-Type is '{essence}'; this route takes application/json"
+        )))
+    }
+}

@@ -1,0 +1,278 @@
+//! The HTTP service: axum only. Handlers translate between HTTP and the library; the
+//! planner, validation and output contract live in the core and are not repeated here.
+//!
+//! [`app`] builds the router (tested in-process and over a socket), [`serve`] runs it
+//! on a listener until a shutdown signal, then drains open requests for a bounded grace
+//! period.
+
+mod auth;
+mod extract;
+mod metrics;
+mod negotiate;
+mod openapi;
+mod pool;
+mod problem;
+mod routes;
+mod store;
+
+pub use problem::{PROBLEM_JSON, Problem};
+pub use store::StoreBounds;
+
+use crate::{Limits, RobotLibrary};
+use axum::Router;
+use axum::http::{HeaderName, HeaderValue, Method, Request, header};
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+use tokio::net::TcpListener;
+use tokio::sync::watch;
+use tower_http::cors::{AllowOrigin, CorsLayer};
+use tower_http::request_id::{
+    MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
+};
+use tower_http::timeout::RequestBodyTimeoutLayer;
+use tower_http::trace::TraceLayer;
+use utoipa::OpenApi as _;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+/// Everything the server can be told at start.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// Address to listen on.
+    pub bind: SocketAddr,
+    /// Concurrent solves; one more is refused with 503.
+    pub workers: usize,
+    /// Per-request caps (samples, rounds, explorations, iterations).
+    pub limits: Limits,
+    /// Largest request body (bytes).
+    pub max_body_bytes: usize,
+    /// Plan store bounds.
+    pub store: StoreBounds,
+    /// Longest solve before it is stopped.
+    pub solve_timeout: Duration,
+    /// Longest pause while a client sends its body.
+    pub body_timeout: Duration,
+    /// Bearer token required on `/v1/*`; `None` leaves the API open.
+    pub token: Option<String>,
+    /// Origins allowed by CORS; empty sends no CORS headers.
+    pub cors_origins: Vec<String>,
+    /// How long open requests may finish after a shutdown signal.
+    pub grace: Duration,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            limits: Limits {
+                // JSON of a 7-joint sample is about 400 bytes: 100,000 samples is 40 MB.
+                max_samples: 100_000,
+                ..Limits::default()
+            },
+            max_body_bytes: 1 << 20,
+            store: StoreBounds {
+                max_plans: 1_000,
+                max_bytes: 512 << 20,
+            },
+            solve_timeout: Duration::from_secs(120),
+            body_timeout: Duration::from_secs(10),
+            token: None,
+            cors_origins: Vec::new(),
+            grace: Duration::from_secs(10),
+        }
+    }
+}
+
+/// Shared state of the handlers.
+#[derive(Clone)]
+pub struct AppState {
+    config: Arc<Config>,
+    library: Arc<RobotLibrary>,
+    pool: Arc<pool::SolvePool>,
+    store: Arc<store::PlanStore>,
+    metrics: Arc<metrics::Metrics>,
+    openapi_json: axum::body::Bytes,
+    shutdown: watch::Sender<bool>,
+}
+
+impl AppState {
+    /// State for `config` over `library`.
+    pub fn new(config: Config, library: RobotLibrary) -> Self {
+        let metrics = Arc::new(metrics::Metrics::default());
+        Self {
+            pool: Arc::new(pool::SolvePool::new(
+                config.workers,
+                config.solve_timeout,
+                metrics.clone(),
+            )),
+            store: Arc::new(store::PlanStore::new(config.store)),
+            metrics,
+            library: Arc::new(library),
+            openapi_json: openapi_json().into(),
+            config: Arc::new(config),
+            shutdown: watch::Sender::new(false),
+        }
+    }
+
+    fn is_shutting_down(&self) -> bool {
+        *self.shutdown.borrow()
+    }
+}
+
+/// The routes and their OpenAPI document, from one definition. `guard` wraps the `/v1`
+/// routes (with the token check when serving; unchanged for the document).
+fn routes(
+    guard: impl FnOnce(OpenApiRouter<AppState>) -> OpenApiRouter<AppState>,
+) -> OpenApiRouter<AppState> {
+    let v1 = OpenApiRouter::new()
+        .routes(routes!(routes::plans::create_plan))
+        .routes(routes!(routes::plans::get_plan))
+        .routes(routes!(routes::robots::list_robots))
+        .routes(routes!(routes::robots::get_robot));
+    OpenApiRouter::with_openapi(openapi::ApiDoc::openapi())
+        .nest("/v1", guard(v1))
+        .routes(routes!(routes::ops::healthz))
+        .routes(routes!(routes::ops::readyz))
+        .routes(routes!(routes::ops::metrics))
+}
+
+/// The OpenAPI document as pretty JSON, as checked in at `openapi/openapi.json`.
+pub fn openapi_json() -> String {
+    let (_, doc) = routes(|v1| v1).split_for_parts();
+    let mut text = doc.to_pretty_json().unwrap_or_default();
+    text.push('\n');
+    text
+}
+
+/// Request ids: a per-process random prefix and a counter, unique and cheap.
+#[derive(Clone)]
+struct NextRequestId {
+    prefix: u32,
+    counter: Arc<AtomicU64>,
+}
+
+impl MakeRequestId for NextRequestId {
+    fn make_request_id<B>(&mut self, _: &Request<B>) -> Option<RequestId> {
+        let n = self.counter.fetch_add(1, Ordering::Relaxed);
+        HeaderValue::from_str(&format!("{:08x}-{n}", self.prefix))
+            .ok()
+            .map(RequestId::new)
+    }
+}
+
+/// The whole application: routes, fallbacks, auth, CORS, metrics, tracing, request ids.
+pub fn app(state: AppState) -> Router {
+    let auth = axum::middleware::from_fn_with_state(state.clone(), auth::require_token);
+    let (api, _) = routes(|v1| v1.route_layer(auth)).split_for_parts();
+    let config = state.config.clone();
+    let mut router = api
+        .merge(routes::docs::router())
+        .fallback(problem::no_route)
+        .method_not_allowed_fallback(problem::wrong_method)
+        .layer(axum::middleware::from_fn_with_state(
+            state.metrics.clone(),
+            metrics::count_requests,
+        ))
+        .layer(RequestBodyTimeoutLayer::new(config.body_timeout));
+    if !config.cors_origins.is_empty() {
+        let origins: Vec<HeaderValue> = config
+            .cors_origins
+            .iter()
+            .filter_map(|o| HeaderValue::from_str(o).ok())
+            .collect();
+        router = router.layer(
+            CorsLayer::new()
+                .allow_origin(AllowOrigin::list(origins))
+                .allow_methods([Method::GET, Method::POST])
+                .allow_headers([header::CONTENT_TYPE, header::AUTHORIZATION, header::ACCEPT])
+                .expose_headers([header::LOCATION, HeaderName::from_static("x-request-id")]),
+        );
+    }
+    let ids = NextRequestId {
+        prefix: rand::random(),
+        counter: Arc::new(AtomicU64::new(1)),
+    };
+    router
+        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(
+            TraceLayer::new_for_http()
+                .make_span_with(|req: &Request<_>| {
+                    let id = req
+                        .headers()
+                        .get("x-request-id")
+                        .and_then(|v| v.to_str().ok())
+                        .unwrap_or("-");
+                    let route = req
+                        .extensions()
+                        .get::<axum::extract::MatchedPath>()
+                        .map_or(req.uri().path(), |p| p.as_str());
+                    tracing::info_span!("request", id, method = %req.method(), route)
+                })
+                .on_request(())
+                .on_response(
+                    |resp: &axum::response::Response, latency: Duration, _: &tracing::Span| {
+                        tracing::info!(
+                            status = resp.status().as_u16(),
+                            latency_ms = latency.as_secs_f64() * 1e3,
+                            "answered"
+                        );
+                    },
+                ),
+        )
+        .layer(SetRequestIdLayer::x_request_id(ids))
+        .with_state(state)
+}
+
+/// Serves `state` on `listener` until `signal` resolves, then lets open requests finish
+/// for the configured grace period; requests still open after it are dropped, which
+/// cancels their solves.
+pub async fn serve(
+    listener: TcpListener,
+    state: AppState,
+    signal: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    let grace = state.config.grace;
+    let shutdown = state.shutdown.clone();
+    let mut draining = shutdown.subscribe();
+    let server = axum::serve(listener, app(state)).with_graceful_shutdown(async move {
+        signal.await;
+        tracing::info!("shutdown signal: draining open requests");
+        shutdown.send_replace(true);
+    });
+    let deadline = async move {
+        let _ = draining.wait_for(|&d| d).await;
+        tokio::time::sleep(grace).await;
+    };
+    tokio::select! {
+        r = server => r,
+        () = deadline => {
+            tracing::warn!(grace_s = grace.as_secs_f64(), "grace period over; dropping open requests");
+            Ok(())
+        }
+    }
+}
+
+/// Resolves on SIGTERM or Ctrl-C.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = term => {},
+    }
+}

@@ -1,0 +1,179 @@
+//! The OpenAPI document. Routes add themselves through utoipa-axum's `routes!`, so the
+//! document cannot list a route the server does not serve or miss one it does; this
+//! module adds what the handlers cannot say themselves: the title, the security scheme,
+//! the shared problem responses, and the schema of the trajectory body (which the core
+//! serialises by hand to avoid copying samples).
+
+use super::problem::{PROBLEM_JSON, Problem};
+use crate::trajectory::{SteadyState, Summary};
+use std::collections::BTreeMap;
+use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+use utoipa::openapi::{ContentBuilder, RefOr, ResponseBuilder};
+use utoipa::{IntoResponses, Modify, OpenApi, ToSchema};
+
+/// Top-level document: info, tags, components.
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "basplan",
+        description = "Joint trajectories for redundant robot arms by Beetle Antennae Search under \
+                       time-varying joint velocity limits. Every error is RFC 9457 \
+                       application/problem+json.",
+        license(name = "MIT OR Apache-2.0")
+    ),
+    tags(
+        (name = "plans", description = "Plan trajectories and read stored plans"),
+        (name = "robots", description = "The robot library"),
+        (name = "operations", description = "Health, readiness and metrics")
+    ),
+    components(schemas(Problem, PlanDoc, SampleDoc, Summary, SteadyState)),
+    modifiers(&BearerScheme)
+)]
+pub struct ApiDoc;
+
+struct BearerScheme;
+
+impl Modify for BearerScheme {
+    fn modify(&self, doc: &mut utoipa::openapi::OpenApi) {
+        let components = doc.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(
+                HttpBuilder::new()
+                    .scheme(HttpAuthScheme::Bearer)
+                    .description(Some(
+                        "Required on /v1/* when the server runs with --token (BASPLAN_TOKEN)",
+                    ))
+                    .build(),
+            ),
+        );
+    }
+}
+
+/// Problem responses with the given statuses and descriptions.
+fn problems(list: &[(u16, &str)]) -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+    list.iter()
+        .map(|(status, description)| {
+            let content = ContentBuilder::new()
+                .schema(Some(RefOr::Ref(utoipa::openapi::Ref::from_schema_name(
+                    "Problem",
+                ))))
+                .build();
+            let response = ResponseBuilder::new()
+                .description(*description)
+                .content(PROBLEM_JSON, content)
+                .build();
+            (status.to_string(), RefOr::T(response))
+        })
+        .collect()
+}
+
+const UNAUTHORIZED: (u16, &str) = (401, "A token is configured and the request lacks it");
+
+/// Errors of `POST /v1/plans`.
+pub struct PlanErrors;
+
+impl IntoResponses for PlanErrors {
+    fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+        problems(&[
+            (400, "The body is not valid JSON"),
+            UNAUTHORIZED,
+            (406, "Accept allows neither application/json nor text/csv"),
+            (408, "The body stalled past the body timeout"),
+            (
+                413,
+                "The body is larger than the body limit (default 1 MiB)",
+            ),
+            (415, "Content-Type is missing or not application/json"),
+            (
+                422,
+                "The request cannot be planned: each bad field is listed by JSON pointer with \
+                 the limit it broke (ranges, joint counts, robot id, algorithm, sample and \
+                 round limits, an unreachable velocity-limit combination)",
+            ),
+            (
+                503,
+                "Every solve worker is busy (with Retry-After), the solve passed the time \
+                 limit, or the server is shutting down",
+            ),
+        ])
+    }
+}
+
+/// Errors of reading a stored plan.
+pub struct ReadPlanErrors;
+
+impl IntoResponses for ReadPlanErrors {
+    fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+        problems(&[
+            UNAUTHORIZED,
+            (404, "No plan has this id, or it was evicted"),
+            (406, "Accept allows neither application/json nor text/csv"),
+        ])
+    }
+}
+
+/// Errors of the robot routes.
+pub struct RobotErrors;
+
+impl IntoResponses for RobotErrors {
+    fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+        problems(&[UNAUTHORIZED, (404, "No built-in robot has this id")])
+    }
+}
+
+/// Errors of the readiness probe.
+pub struct NotReady;
+
+impl IntoResponses for NotReady {
+    fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+        problems(&[(503, "Shutting down, or every solve worker is busy")])
+    }
+}
+
+/// A planned trajectory as served (documentation of the core's hand-written serialiser;
+/// `tests/http_api.rs` checks a real response against it).
+#[derive(ToSchema)]
+#[allow(dead_code)]
+pub struct PlanDoc {
+    /// Id of the stored plan (absent when the plan was too large to store).
+    id: Option<String>,
+    /// Robot id.
+    robot: String,
+    /// Joint names, base first.
+    joint_names: Vec<String>,
+    /// Solver used (`bas`, `dls`).
+    algorithm: String,
+    /// Seed used: replay it for the same trajectory bit for bit.
+    seed: u64,
+    /// Ts (s).
+    sample_interval: f64,
+    /// Every sample, t = 0 first.
+    samples: Vec<SampleDoc>,
+    /// Figures of merit.
+    summary: Summary,
+    /// Things the user should know (flagged samples, not stored).
+    warnings: Vec<String>,
+}
+
+/// One sample of a trajectory.
+#[derive(ToSchema)]
+#[allow(dead_code)]
+pub struct SampleDoc {
+    /// Time (s).
+    t: f64,
+    /// Joint angles (rad).
+    joints: Vec<f64>,
+    /// Joint velocities over the step into this sample (rad/s); 0 at t = 0.
+    velocities: Vec<f64>,
+    /// Reached end-effector position (m).
+    position: [f64; 3],
+    /// Target position (m).
+    target: [f64; 3],
+    /// |target − position| (m).
+    error: f64,
+    /// Velocity limit in force per joint (rad/s).
+    velocity_limit: Vec<f64>,
+    /// Whether the sample missed the error band within the round cap.
+    flagged: bool,
+}

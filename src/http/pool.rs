@@ -1,0 +1,108 @@
+//! Solves off the async runtime. A solve is CPU work of milliseconds to minutes; run on
+//! the runtime's threads it would stall every other connection. Each solve takes a
+//! permit (the worker count) or is refused at once with 503, so a burst never queues
+//! without bound; it then runs on the blocking pool while the handler awaits it.
+//!
+//! The handler future owns a [`CancelOnDrop`]. When the client disconnects, hyper drops
+//! that future; when the time limit passes, the timeout drops the wait. Either way the
+//! guard raises the planner's cancellation flag and the solve stops within one sample,
+//! freeing its worker.
+
+use super::metrics::Metrics;
+use crate::{PlanError, Task, Trajectory};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use tokio::sync::Semaphore;
+
+/// Why a solve produced no trajectory.
+#[derive(Debug)]
+pub enum SolveError {
+    /// Every worker is busy.
+    Busy {
+        /// The worker count.
+        workers: usize,
+    },
+    /// The solve ran past the time limit and was stopped.
+    TimedOut(Duration),
+    /// Shutdown or cancellation stopped it.
+    Cancelled,
+    /// The solve thread panicked or produced a non-finite number: a bug.
+    Internal(String),
+}
+
+/// A bounded set of solve workers.
+#[derive(Debug)]
+pub struct SolvePool {
+    permits: Arc<Semaphore>,
+    workers: usize,
+    timeout: Duration,
+    metrics: Arc<Metrics>,
+}
+
+/// Raises the flag when dropped, i.e. when nobody waits for the solve any more.
+struct CancelOnDrop(Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+impl SolvePool {
+    /// A pool of `workers` concurrent solves, each stopped after `timeout`.
+    pub fn new(workers: usize, timeout: Duration, metrics: Arc<Metrics>) -> Self {
+        Self {
+            permits: Arc::new(Semaphore::new(workers)),
+            workers,
+            timeout,
+            metrics,
+        }
+    }
+
+    /// Whether a solve would be accepted now.
+    pub fn has_capacity(&self) -> bool {
+        self.permits.available_permits() > 0
+    }
+
+    /// Plans `task` on a worker, or refuses at once when all are busy.
+    pub async fn solve(&self, task: Task) -> Result<Trajectory, SolveError> {
+        let Ok(permit) = self.permits.clone().try_acquire_owned() else {
+            self.metrics.solve_rejected();
+            return Err(SolveError::Busy {
+                workers: self.workers,
+            });
+        };
+        let flag = Arc::new(AtomicBool::new(false));
+        let guard = CancelOnDrop(flag.clone());
+        let metrics = self.metrics.clone();
+        let span = tracing::Span::current();
+        let handle = tokio::task::spawn_blocking(move || {
+            let _permit = permit;
+            let _span = span.enter();
+            metrics.solves_running_add(1);
+            let started = Instant::now();
+            let result = crate::plan(&task, &flag);
+            metrics.solves_running_add(-1);
+            match &result {
+                Ok(_) => metrics.record_solve(started.elapsed()),
+                Err(PlanError::Cancelled) => metrics.solve_cancelled(),
+            }
+            result
+        });
+        let outcome = tokio::time::timeout(self.timeout, handle).await;
+        drop(guard);
+        match outcome {
+            Err(_) => {
+                self.metrics.solve_timed_out();
+                Err(SolveError::TimedOut(self.timeout))
+            }
+            Ok(Err(join)) => Err(SolveError::Internal(format!("the solve failed: {join}"))),
+            Ok(Ok(Err(PlanError::Cancelled))) => Err(SolveError::Cancelled),
+            Ok(Ok(Ok(traj))) if !traj.is_finite() => Err(SolveError::Internal(
+                "the plan holds a non-finite number".into(),
+            )),
+            Ok(Ok(Ok(traj))) => Ok(traj),
+        }
+    }
+}

@@ -1,0 +1,6 @@
+//! Handlers, one module per resource; each only translates between HTTP and the library.
+
+pub mod docs;
+pub mod ops;
+pub mod plans;
+pub mod robots;

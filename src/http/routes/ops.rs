@@ -1,0 +1,74 @@
+//! Liveness, readiness and metrics: open even when a token guards `/v1`.
+
+use crate::http::AppState;
+use crate::http::openapi::NotReady;
+use crate::http::problem::Problem;
+use axum::Json;
+use axum::extract::State;
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+/// Health and readiness answers.
+#[derive(Serialize, ToSchema)]
+pub struct Status {
+    /// `ok` or `ready`.
+    status: &'static str,
+    /// Solve workers.
+    workers: usize,
+    /// Solves running now.
+    solves_running: i64,
+}
+
+/// Liveness: the process serves HTTP.
+#[utoipa::path(get, path = "/healthz", tag = "operations",
+    responses((status = 200, description = "Alive", body = Status)))]
+pub async fn healthz(State(st): State<AppState>) -> Json<Status> {
+    Json(status(&st, "ok"))
+}
+
+/// Readiness: not shutting down, and a solve worker is free.
+#[utoipa::path(get, path = "/readyz", tag = "operations",
+    responses((status = 200, description = "Ready to accept a solve", body = Status), NotReady))]
+pub async fn readyz(State(st): State<AppState>) -> Result<Json<Status>, Problem> {
+    if st.is_shutting_down() {
+        return Err(Problem::unavailable(
+            "shutting-down",
+            "Shutting down",
+            "the server is shutting down",
+            5,
+        ));
+    }
+    if !st.pool.has_capacity() {
+        return Err(Problem::unavailable(
+            "busy",
+            "All solve workers are busy",
+            format!("all {} solve workers are busy", st.config.workers),
+            1,
+        ));
+    }
+    Ok(Json(status(&st, "ready")))
+}
+
+/// Prometheus metrics (text format 0.0.4).
+#[utoipa::path(get, path = "/metrics", tag = "operations",
+    responses((status = 200, description = "Metrics", body = String, content_type = "text/plain; version=0.0.4")))]
+pub async fn metrics(State(st): State<AppState>) -> Response {
+    (
+        [(
+            header::CONTENT_TYPE,
+            "text/plain; version=0.0.4; charset=utf-8",
+        )],
+        st.metrics.render(st.store.usage()),
+    )
+        .into_response()
+}
+
+fn status(st: &AppState, status: &'static str) -> Status {
+    Status {
+        status,
+        workers: st.config.workers,
+        solves_running: st.metrics.solves_running(),
+    }
+}

@@ -1,0 +1,152 @@
+//! `POST /v1/plans` and `GET /v1/plans/{id}`: translate between HTTP and the planner.
+
+use crate::http::AppState;
+use crate::http::extract::PlanBody;
+use crate::http::negotiate::Format;
+use crate::http::openapi::{PlanDoc, PlanErrors, ReadPlanErrors};
+use crate::http::pool::SolveError;
+use crate::http::problem::Problem;
+use crate::task::PlanRequest;
+use crate::trajectory::Trajectory;
+use axum::extract::{Path, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// Plan a trajectory.
+///
+/// Validates the request, solves it on a worker (refused at once with 503 when all are
+/// busy), stores the plan and answers it. The solve stops when the client disconnects.
+#[utoipa::path(
+    post,
+    path = "/plans",
+    tag = "plans",
+    request_body(content = PlanRequest, content_type = "application/json"),
+    responses(
+        (status = 201, description = "The plan, stored under `id` (see Location)",
+            headers(("Location" = String, description = "/v1/plans/{id}")),
+            content((PlanDoc = "application/json"), (String = "text/csv"))),
+        (status = 200, description = "The plan, too large for the store: not stored, no id",
+            content((PlanDoc = "application/json"), (String = "text/csv"))),
+        PlanErrors
+    ),
+    security((), ("bearer" = []))
+)]
+pub async fn create_plan(
+    State(st): State<AppState>,
+    format: Format,
+    PlanBody(request): PlanBody,
+) -> Result<Response, Problem> {
+    let task = request.validate(&st.library, &st.config.limits)?;
+    let mut traj = st.pool.solve(task).await.map_err(solve_problem)?;
+    let size = traj.heap_bytes();
+    let bounds = st.store.bounds();
+    if size > bounds.max_bytes {
+        traj.add_warning(format!(
+            "the plan ({size} bytes) is larger than the plan store ({} bytes); it was not stored",
+            bounds.max_bytes
+        ));
+    }
+    let traj = Arc::new(traj);
+    let id = st.store.insert(traj.clone());
+    let mut resp = render(traj, id.clone(), format).await?;
+    if let Some(id) = id {
+        *resp.status_mut() = StatusCode::CREATED;
+        if let Ok(v) = HeaderValue::from_str(&format!("/v1/plans/{id}")) {
+            resp.headers_mut().insert(header::LOCATION, v);
+        }
+    }
+    Ok(resp)
+}
+
+/// Read a stored plan.
+///
+/// Plans are kept first in, first out within the store's bounds (count and bytes); an
+/// evicted plan is a 404 like an unknown one.
+#[utoipa::path(
+    get,
+    path = "/plans/{id}",
+    tag = "plans",
+    params(("id" = String, Path, description = "Plan id from Location")),
+    responses(
+        (status = 200, description = "The plan",
+            content((PlanDoc = "application/json"), (String = "text/csv"))),
+        ReadPlanErrors
+    ),
+    security((), ("bearer" = []))
+)]
+pub async fn get_plan(
+    State(st): State<AppState>,
+    format: Format,
+    Path(id): Path<String>,
+) -> Result<Response, Problem> {
+    let traj = st.store.get(&id).ok_or_else(|| {
+        Problem::not_found(format!(
+            "no stored plan has id '{id}'; plans are evicted oldest first past {} plans or {} bytes",
+            st.store.bounds().max_plans,
+            st.store.bounds().max_bytes
+        ))
+    })?;
+    render(traj, Some(id), format).await
+}
+
+/// The response body: the trajectory with its id first.
+#[derive(Serialize)]
+struct Body<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    id: Option<String>,
+    #[serde(flatten)]
+    plan: &'a Trajectory,
+}
+
+/// Serialises a plan on the blocking pool: a long plan is tens of megabytes of text,
+/// which would stall the runtime's threads.
+async fn render(
+    traj: Arc<Trajectory>,
+    id: Option<String>,
+    format: Format,
+) -> Result<Response, Problem> {
+    let bytes = tokio::task::spawn_blocking(move || match format {
+        Format::Json => serde_json::to_vec(&Body { id, plan: &traj }).map_err(|e| e.to_string()),
+        Format::Csv => {
+            let mut out = Vec::with_capacity(traj.len() * 24 * (traj.dof() + 5));
+            traj.write_csv(&mut out)
+                .map(|()| out)
+                .map_err(|e| e.to_string())
+        }
+    })
+    .await
+    .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
+    .map_err(Problem::internal)?;
+    Ok(([(header::CONTENT_TYPE, format.content_type())], bytes).into_response())
+}
+
+/// The problem for a solve that produced no trajectory.
+fn solve_problem(e: SolveError) -> Problem {
+    match e {
+        SolveError::Busy { workers } => Problem::unavailable(
+            "busy",
+            "All solve workers are busy",
+            format!("all {workers} solve workers are busy (--workers); retry shortly"),
+            1,
+        ),
+        SolveError::TimedOut(limit) => Problem::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "solve-timeout",
+            "Solve timed out",
+            format!(
+                "the solve was stopped after {} s (--solve-timeout-s); shorten the path, \
+                 lower solver.max_rounds or widen solver.error_band",
+                limit.as_secs_f64()
+            ),
+        ),
+        SolveError::Cancelled => Problem::unavailable(
+            "shutting-down",
+            "Shutting down",
+            "the server is shutting down",
+            5,
+        ),
+        SolveError::Internal(msg) => Problem::internal(msg),
+    }
+}
