@@ -253,7 +253,7 @@ fn bad_input_names_the_field_and_the_limit() {
     assert_names(
         set("/velocity_limit/h", json!(-2.0)),
         "/velocity_limit/h",
-        "h - |w|",
+        "must be > 0",
     );
     assert_names(
         set("/initial_joints", json!([0.0, 0.0])),

@@ -482,7 +482,7 @@ fn validate_velocity(
     v: &VelocityLimitRequest,
     robot: &Robot,
 ) -> Option<VelocityProfile> {
-    let h = p.number("/velocity_limit/h", v.h, -MAX_RATE, MAX_RATE);
+    let h = p.positive("/velocity_limit/h", v.h, MAX_RATE);
     let w = p.number("/velocity_limit/w", v.w, -MAX_RATE, MAX_RATE);
     let omega = p.number("/velocity_limit/omega", v.omega, -MAX_RATE, MAX_RATE);
     let (h, w, omega) = (h?, w?, omega?);

@@ -31,9 +31,9 @@ pub struct PlanRequest {
     /// Start configuration (rad); default the robot's home pose.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_joints: Option<Vec<f64>>,
-    /// Start of the steady-state window for the summary (s); default a fifth of T.
+    /// Start of the steady-state window for the summary (s), at most T; default a fifth of T.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1e6))]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0))]
     pub steady_state_from: Option<f64>,
     /// Which solver, its seed and parameters; defaults to BAS with the paper's settings.
     #[serde(default)]
@@ -145,7 +145,7 @@ pub struct SamplesRequest {
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct VelocityLimitRequest {
     /// Mean limit H (rad/s).
-    #[cfg_attr(feature = "server", schema(minimum = -1e4, maximum = 1e4))]
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1e4))]
     pub h: f64,
     /// Amplitude W (rad/s); 0 for a constant limit.
     #[serde(default)]

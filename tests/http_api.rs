@@ -1,0 +1,582 @@
+//! The HTTP API over a real socket: every endpoint's happy path, every error class,
+//! the concurrency limit, cancellation on disconnect, the solve time limit, the token,
+//! CORS, CSV, the store's eviction rule, and a server that keeps serving while a
+//! client sends garbage.
+
+mod support;
+
+use basplan::http::{Config, StoreBounds};
+use basplan::{Limits, PlanRequest, RobotLibrary};
+use reqwest::StatusCode;
+use reqwest::blocking::{Client, Response};
+use serde_json::{Value, json};
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::time::Duration;
+use support::server::{Server, config, long_request, paper_case2};
+
+fn client() -> Client {
+    Client::builder()
+        .timeout(Duration::from_secs(60))
+        .build()
+        .expect("client")
+}
+
+fn post(server: &Server, body: &Value) -> Response {
+    client()
+        .post(server.url("/v1/plans"))
+        .json(body)
+        .send()
+        .expect("POST /v1/plans")
+}
+
+/// Asserts an RFC 9457 problem with `status`, and returns its body.
+fn problem(resp: Response, status: StatusCode) -> Value {
+    assert_eq!(resp.status(), status);
+    let ct = resp.headers()["content-type"].to_str().expect("ascii");
+    assert_eq!(ct, "application/problem+json");
+    let body: Value = resp.json().expect("problem JSON");
+    assert_eq!(body["status"], status.as_u16(), "{body}");
+    for key in ["type", "title", "detail"] {
+        assert!(body[key].is_string(), "problem lacks {key}: {body}");
+    }
+    body
+}
+
+/// Asserts a 422 whose errors include `pointer`, with a message containing `words`.
+fn invalid(server: &Server, body: &Value, pointer: &str, words: &str) {
+    let p = problem(post(server, body), StatusCode::UNPROCESSABLE_ENTITY);
+    let errors = p["errors"].as_array().expect("errors list");
+    assert!(
+        errors
+            .iter()
+            .any(|e| e["pointer"] == pointer
+                && e["message"].as_str().is_some_and(|m| m.contains(words))),
+        "no error at {pointer} containing '{words}': {p}"
+    );
+}
+
+/// Opens a raw connection and sends a POST of `body` without reading the answer.
+fn raw_post(server: &Server, body: &Value) -> TcpStream {
+    let text = body.to_string();
+    let mut s = TcpStream::connect(server.addr).expect("connect");
+    write!(
+        s,
+        "POST /v1/plans HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{text}",
+        text.len()
+    )
+    .expect("write");
+    s
+}
+
+#[test]
+fn plans_are_created_stored_and_read_back() {
+    let server = Server::start(config());
+    let resp = post(&server, &paper_case2());
+    assert_eq!(resp.status(), StatusCode::CREATED);
+    let location = resp.headers()["location"]
+        .to_str()
+        .expect("location")
+        .to_owned();
+    let created: Value = resp.json().expect("plan JSON");
+    let id = created["id"].as_str().expect("id");
+    assert_eq!(location, format!("/v1/plans/{id}"));
+
+    // The same plan as the library computes for the same request and seed.
+    let req = PlanRequest::from_value(&paper_case2()).expect("request");
+    let task = req
+        .validate(
+            &RobotLibrary::built_in().expect("library"),
+            &Limits::default(),
+        )
+        .expect("task");
+    let direct = basplan::plan(&task, &Default::default()).expect("plan");
+    let mut direct = serde_json::to_value(&direct).expect("json");
+    let mut served = created.clone();
+    for v in [&mut direct, &mut served] {
+        v["summary"]["solve_ms"] = json!(0);
+    }
+    served.as_object_mut().expect("object").remove("id");
+    assert_eq!(served, direct);
+
+    let again: Value = client()
+        .get(server.url(&location))
+        .send()
+        .expect("GET plan")
+        .json()
+        .expect("JSON");
+    assert_eq!(again, created);
+
+    let missing = client()
+        .get(server.url("/v1/plans/0123456789abcdef"))
+        .send()
+        .expect("GET");
+    problem(missing, StatusCode::NOT_FOUND);
+}
+
+#[test]
+fn plans_come_as_csv_when_asked() {
+    let server = Server::start(config());
+    let resp = client()
+        .post(server.url("/v1/plans"))
+        .header("accept", "text/csv")
+        .json(&paper_case2())
+        .send()
+        .expect("POST");
+    assert_eq!(resp.status(), StatusCode::CREATED);
+    assert!(
+        resp.headers()["content-type"]
+            .to_str()
+            .expect("ct")
+            .starts_with("text/csv")
+    );
+    let location = resp.headers()["location"].to_str().expect("loc").to_owned();
+    let csv = resp.text().expect("text");
+    let json: Value = client()
+        .get(server.url(&location))
+        .send()
+        .expect("GET")
+        .json()
+        .expect("JSON");
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("t,q1,q2,q3,q4,q5,q6,q7,x,y,z,error"));
+    let samples = json["samples"].as_array().expect("samples");
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), samples.len());
+    for (row, s) in rows.iter().zip(samples) {
+        let v: Vec<f64> = row.split(',').map(|c| c.parse().expect("number")).collect();
+        let mut expect = vec![s["t"].as_f64().expect("t")];
+        expect.extend(
+            s["joints"]
+                .as_array()
+                .expect("j")
+                .iter()
+                .map(|x| x.as_f64().expect("q")),
+        );
+        expect.extend(
+            s["position"]
+                .as_array()
+                .expect("p")
+                .iter()
+                .map(|x| x.as_f64().expect("x")),
+        );
+        expect.push(s["error"].as_f64().expect("e"));
+        assert_eq!(v, expect);
+    }
+    // CSV from the stored plan too.
+    let stored = client()
+        .get(server.url(&location))
+        .header("accept", "text/csv")
+        .send()
+        .expect("GET csv")
+        .text()
+        .expect("text");
+    assert_eq!(stored, csv);
+    let refused = client()
+        .get(server.url(&location))
+        .header("accept", "text/html")
+        .send()
+        .expect("GET html");
+    problem(refused, StatusCode::NOT_ACCEPTABLE);
+}
+
+#[test]
+fn robots_health_readiness_and_metrics() {
+    let server = Server::start(config());
+    let robots: Value = client()
+        .get(server.url("/v1/robots"))
+        .send()
+        .expect("robots")
+        .json()
+        .expect("JSON");
+    let ids: Vec<&str> = robots
+        .as_array()
+        .expect("list")
+        .iter()
+        .filter_map(|r| r["id"].as_str())
+        .collect();
+    assert!(ids.contains(&"kuka-iiwa7-r800"), "{ids:?}");
+    let one: Value = client()
+        .get(server.url("/v1/robots/kuka-iiwa7-r800"))
+        .send()
+        .expect("robot")
+        .json()
+        .expect("JSON");
+    assert_eq!(one["dof"], 7);
+    assert_eq!(one["joints"][0]["name"], "A1");
+    let unknown = client()
+        .get(server.url("/v1/robots/r2d2"))
+        .send()
+        .expect("robot");
+    let p = problem(unknown, StatusCode::NOT_FOUND);
+    assert!(
+        p["detail"]
+            .as_str()
+            .expect("detail")
+            .contains("kuka-iiwa7-r800")
+    );
+
+    let health = client()
+        .get(server.url("/healthz"))
+        .send()
+        .expect("healthz");
+    assert_eq!(health.status(), StatusCode::OK);
+    let ready = client().get(server.url("/readyz")).send().expect("readyz");
+    assert_eq!(ready.status(), StatusCode::OK);
+
+    assert_eq!(post(&server, &paper_case2()).status(), StatusCode::CREATED);
+    let metrics = client()
+        .get(server.url("/metrics"))
+        .send()
+        .expect("metrics")
+        .text()
+        .expect("text");
+    for needle in [
+        "basplan_http_requests_total{route=\"/v1/plans\",method=\"POST\",status=\"201\"} 1",
+        "basplan_http_requests_total{route=\"/v1/robots/{id}\",method=\"GET\",status=\"404\"} 1",
+        "basplan_solve_duration_seconds_count 1",
+        "basplan_solves_running 0",
+        "basplan_stored_plans 1",
+    ] {
+        assert!(metrics.contains(needle), "missing {needle} in\n{metrics}");
+    }
+}
+
+#[test]
+fn every_error_class_is_a_problem() {
+    let server = Server::start(config());
+    let c = client();
+    let send = |body: &'static str, ct: Option<&str>| {
+        let mut r = c.post(server.url("/v1/plans")).body(body);
+        if let Some(ct) = ct {
+            r = r.header("content-type", ct);
+        }
+        r.send().expect("POST")
+    };
+    let p = problem(
+        send("{\"robot\": ", Some("application/json")),
+        StatusCode::BAD_REQUEST,
+    );
+    assert!(p["detail"].as_str().expect("d").contains("line 1"), "{p}");
+    problem(send("{}", None), StatusCode::UNSUPPORTED_MEDIA_TYPE);
+    problem(
+        send("{}", Some("text/plain")),
+        StatusCode::UNSUPPORTED_MEDIA_TYPE,
+    );
+
+    let base = paper_case2();
+    let with = |pointer: &str, v: Value| {
+        let mut b = base.clone();
+        let (parent, key) = pointer.rsplit_once('/').expect("pointer");
+        match b.pointer_mut(parent).expect("parent exists") {
+            Value::Array(a) => a[key.parse::<usize>().expect("index")] = v,
+            other => {
+                other[key] = v;
+            }
+        }
+        b
+    };
+    invalid(
+        &server,
+        &with("/duration", json!("long")),
+        "/duration",
+        "invalid type",
+    );
+    invalid(
+        &server,
+        &with("/path/center/1", json!(null)),
+        "/path/center/1",
+        "invalid type",
+    );
+    invalid(
+        &server,
+        &with("/solver/c1", json!(1e9)),
+        "/solver/c1",
+        "<= 1000",
+    );
+    invalid(&server, &with("/duration", json!(-1)), "/duration", "> 0");
+    invalid(
+        &server,
+        &with("/robot", json!("r2d2")),
+        "/robot",
+        "unknown robot",
+    );
+    invalid(
+        &server,
+        &with("/solver/algorithm", json!("magic")),
+        "/solver/algorithm",
+        "known: bas, dls",
+    );
+    invalid(
+        &server,
+        &with("/initial_joints", json!([0, 0, 0])),
+        "/initial_joints",
+        "(7), got 3",
+    );
+    invalid(
+        &server,
+        &with("/velocity_limit/w", json!(3.0)),
+        "/velocity_limit/h",
+        "h - |w| must be > 0",
+    );
+    invalid(
+        &server,
+        &with("/sample_interval", json!(0.0001)),
+        "/duration",
+        "the limit is 100000 samples",
+    );
+    invalid(
+        &server,
+        &with("/solver/max_rounds", json!(1_000_000)),
+        "/solver/max_rounds",
+        "10000",
+    );
+    let mut missing = base.clone();
+    missing.as_object_mut().expect("obj").remove("path");
+    invalid(&server, &missing, "/path", "missing field");
+    // Every problem of a request at once.
+    let mut many = with("/solver/c1", json!(-1));
+    many["duration"] = json!(0);
+    let p = problem(post(&server, &many), StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(p["errors"].as_array().expect("errors").len() >= 2, "{p}");
+
+    // 413: declared and chunked.
+    let big = format!("{{\"pad\": \"{}\"}}", "x".repeat(2 << 20));
+    let resp = c
+        .post(server.url("/v1/plans"))
+        .header("content-type", "application/json")
+        .body(big.clone())
+        .send()
+        .expect("POST big");
+    problem(resp, StatusCode::PAYLOAD_TOO_LARGE);
+    // Chunked, with no declared length: the server stops reading at the limit.
+    let mut raw = TcpStream::connect(server.addr).expect("connect");
+    raw.write_all(
+        b"POST /v1/plans HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n",
+    )
+    .expect("write head");
+    let chunk = format!("{:x}\r\n{}\r\n", 64 << 10, "x".repeat(64 << 10));
+    for _ in 0..32 {
+        if raw.write_all(chunk.as_bytes()).is_err() {
+            break;
+        }
+    }
+    raw.set_read_timeout(Some(Duration::from_secs(10)))
+        .expect("timeout");
+    let mut head = [0u8; 256];
+    let n = raw.read(&mut head).expect("read the answer");
+    let head = String::from_utf8_lossy(&head[..n]);
+    assert!(head.starts_with("HTTP/1.1 413"), "{head}");
+    assert!(head.contains("application/problem+json"), "{head}");
+
+    let resp = c.get(server.url("/v1/nothing")).send().expect("GET");
+    problem(resp, StatusCode::NOT_FOUND);
+    let resp = c.delete(server.url("/v1/plans")).send().expect("DELETE");
+    assert_eq!(resp.headers()["allow"], "POST");
+    problem(resp, StatusCode::METHOD_NOT_ALLOWED);
+    let resp = c
+        .post(server.url("/v1/plans"))
+        .header("accept", "application/xml")
+        .json(&base)
+        .send()
+        .expect("POST xml");
+    problem(resp, StatusCode::NOT_ACCEPTABLE);
+}
+
+#[test]
+fn busy_workers_answer_503_and_a_disconnect_cancels_the_solve() {
+    let server = Server::start(Config {
+        workers: 1,
+        ..config()
+    });
+    let long = raw_post(&server, &long_request());
+    server.wait_until("the long solve runs", |s| {
+        s.metric("basplan_solves_running") == 1.0
+    });
+    for _ in 0..5 {
+        let resp = post(&server, &paper_case2());
+        assert_eq!(resp.headers()["retry-after"], "1");
+        let p = problem(resp, StatusCode::SERVICE_UNAVAILABLE);
+        assert_eq!(p["type"], "/problems/busy");
+    }
+    let ready = client().get(server.url("/readyz")).send().expect("readyz");
+    problem(ready, StatusCode::SERVICE_UNAVAILABLE);
+    assert_eq!(server.metric("basplan_solves_rejected_total"), 5.0);
+
+    drop(long);
+    server.wait_until("the abandoned solve stops", |s| {
+        s.metric("basplan_solves_running") == 0.0
+    });
+    assert_eq!(server.metric("basplan_solves_cancelled_total"), 1.0);
+    assert_eq!(post(&server, &paper_case2()).status(), StatusCode::CREATED);
+}
+
+#[test]
+fn a_solve_past_the_time_limit_is_stopped() {
+    let server = Server::start(Config {
+        solve_timeout: Duration::from_millis(300),
+        ..config()
+    });
+    let p = problem(
+        post(&server, &long_request()),
+        StatusCode::SERVICE_UNAVAILABLE,
+    );
+    assert_eq!(p["type"], "/problems/solve-timeout");
+    server.wait_until("the timed-out solve stops", |s| {
+        s.metric("basplan_solves_running") == 0.0
+    });
+    assert_eq!(server.metric("basplan_solves_timed_out_total"), 1.0);
+}
+
+#[test]
+fn token_guards_v1_only() {
+    let server = Server::start(Config {
+        token: Some("s3cret-token".into()),
+        ..config()
+    });
+    let c = client();
+    let resp = c.get(server.url("/v1/robots")).send().expect("GET");
+    assert_eq!(resp.headers()["www-authenticate"], "Bearer");
+    problem(resp, StatusCode::UNAUTHORIZED);
+    let resp = c
+        .get(server.url("/v1/robots"))
+        .bearer_auth("s3cret-tokeN")
+        .send()
+        .expect("GET");
+    problem(resp, StatusCode::UNAUTHORIZED);
+    let resp = c
+        .post(server.url("/v1/plans"))
+        .json(&paper_case2())
+        .send()
+        .expect("POST");
+    problem(resp, StatusCode::UNAUTHORIZED);
+    let ok = c
+        .get(server.url("/v1/robots"))
+        .bearer_auth("s3cret-token")
+        .send()
+        .expect("GET");
+    assert_eq!(ok.status(), StatusCode::OK);
+    let ok = c
+        .post(server.url("/v1/plans"))
+        .bearer_auth("s3cret-token")
+        .json(&paper_case2())
+        .send()
+        .expect("POST");
+    assert_eq!(ok.status(), StatusCode::CREATED);
+    for open in ["/healthz", "/readyz", "/metrics", "/openapi.json"] {
+        let r = c.get(server.url(open)).send().expect("GET");
+        assert_eq!(r.status(), StatusCode::OK, "{open}");
+    }
+}
+
+#[test]
+fn cors_allows_only_configured_origins() {
+    let preflight = |server: &Server, origin: &str| {
+        client()
+            .request(reqwest::Method::OPTIONS, server.url("/v1/plans"))
+            .header("origin", origin)
+            .header("access-control-request-method", "POST")
+            .header("access-control-request-headers", "content-type")
+            .send()
+            .expect("OPTIONS")
+    };
+    let server = Server::start(Config {
+        cors_origins: vec!["http://dashboard.cell".into()],
+        ..config()
+    });
+    let ok = preflight(&server, "http://dashboard.cell");
+    assert_eq!(
+        ok.headers()["access-control-allow-origin"],
+        "http://dashboard.cell"
+    );
+    let other = preflight(&server, "http://evil.example");
+    assert!(other.headers().get("access-control-allow-origin").is_none());
+    let closed = Server::start(config());
+    let resp = preflight(&closed, "http://dashboard.cell");
+    assert!(resp.headers().get("access-control-allow-origin").is_none());
+}
+
+#[test]
+fn the_store_evicts_oldest_first() {
+    let server = Server::start(Config {
+        store: StoreBounds {
+            max_plans: 2,
+            max_bytes: 64 << 20,
+        },
+        ..config()
+    });
+    let ids: Vec<String> = (0..3)
+        .map(|_| {
+            let resp = post(&server, &paper_case2());
+            assert_eq!(resp.status(), StatusCode::CREATED);
+            resp.headers()["location"].to_str().expect("loc").to_owned()
+        })
+        .collect();
+    let status = |loc: &str| client().get(server.url(loc)).send().expect("GET").status();
+    assert_eq!(status(&ids[0]), StatusCode::NOT_FOUND);
+    assert_eq!(status(&ids[1]), StatusCode::OK);
+    assert_eq!(status(&ids[2]), StatusCode::OK);
+    assert_eq!(server.metric("basplan_stored_plans"), 2.0);
+
+    // A plan larger than the whole store is answered but not stored.
+    let tiny = Server::start(Config {
+        store: StoreBounds {
+            max_plans: 10,
+            max_bytes: 1000,
+        },
+        ..config()
+    });
+    let resp = post(&tiny, &paper_case2());
+    assert_eq!(resp.status(), StatusCode::OK);
+    assert!(resp.headers().get("location").is_none());
+    let body: Value = resp.json().expect("JSON");
+    assert!(body.get("id").is_none());
+    assert!(
+        body["warnings"][0]
+            .as_str()
+            .expect("w")
+            .contains("not stored")
+    );
+}
+
+#[test]
+fn garbage_and_slow_clients_do_not_stop_the_server() {
+    let server = Server::start(Config {
+        body_timeout: Duration::from_millis(300),
+        ..config()
+    });
+    // Bytes that are not HTTP at all.
+    let mut junk = TcpStream::connect(server.addr).expect("connect");
+    junk.write_all(b"\x00\xff\x13garbage\r\n\r\n\x01\x02")
+        .expect("write");
+    let mut answer = Vec::new();
+    junk.set_read_timeout(Some(Duration::from_secs(10)))
+        .expect("timeout");
+    let _ = junk.read_to_end(&mut answer);
+    let head = String::from_utf8_lossy(&answer);
+    assert!(
+        head.is_empty() || head.starts_with("HTTP/1.1 400"),
+        "{head}"
+    );
+
+    // A client that stops halfway through its body gets a 408; others are served meanwhile.
+    let mut slow = TcpStream::connect(server.addr).expect("connect");
+    slow.write_all(
+        b"POST /v1/plans HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{\"robot\"",
+    )
+    .expect("write");
+    assert_eq!(post(&server, &paper_case2()).status(), StatusCode::CREATED);
+    slow.set_read_timeout(Some(Duration::from_secs(10)))
+        .expect("timeout");
+    let mut buf = [0u8; 512];
+    let n = slow.read(&mut buf).expect("read the 408");
+    let head = String::from_utf8_lossy(&buf[..n]);
+    assert!(head.starts_with("HTTP/1.1 408"), "{head}");
+    assert!(head.contains("application/problem+json"), "{head}");
+
+    let health = client()
+        .get(server.url("/healthz"))
+        .send()
+        .expect("healthz");
+    assert_eq!(health.status(), StatusCode::OK);
+}

@@ -1,0 +1,234 @@
+//! The OpenAPI document: committed copy is fresh, it describes what the server really
+//! answers, and its numeric ranges are the ones validation enforces.
+
+mod support;
+
+use basplan::{Limits, PlanRequest, RobotLibrary};
+use serde_json::Value;
+use support::server::{Server, config, paper_case2};
+
+const COMMITTED: &str = include_str!("../openapi/openapi.json");
+
+fn generated() -> Value {
+    serde_json::from_str(&basplan::http::openapi_json()).expect("document is JSON")
+}
+
+#[test]
+fn committed_document_is_fresh() {
+    assert!(
+        basplan::http::openapi_json() == COMMITTED,
+        "openapi/openapi.json is stale: run `cargo run --release -- openapi --out openapi/openapi.json`"
+    );
+}
+
+#[test]
+fn every_operation_documents_its_problems() {
+    let doc = generated();
+    for (path, item) in doc["paths"].as_object().expect("paths") {
+        for (method, op) in item.as_object().expect("item") {
+            let responses = op["responses"].as_object().expect("responses");
+            let problems: Vec<&String> = responses
+                .iter()
+                .filter(|(code, _)| code.starts_with('4') || code.starts_with('5'))
+                .map(|(code, r)| {
+                    assert_eq!(
+                        r["content"]["application/problem+json"]["schema"]["$ref"],
+                        "#/components/schemas/Problem",
+                        "{method} {path} {code}"
+                    );
+                    code
+                })
+                .collect();
+            let is_v1 = path.starts_with("/v1/");
+            if is_v1 {
+                assert!(problems.iter().any(|c| *c == "401"), "{method} {path}");
+            }
+            if method == "post" {
+                for code in ["400", "413", "415", "422", "503"] {
+                    assert!(
+                        problems.iter().any(|c| *c == code),
+                        "{method} {path} {code}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Every key of a real response is documented, and every documented key is present.
+#[test]
+fn trajectory_schema_matches_a_real_response() {
+    let server = Server::start(config());
+    let body: Value = reqwest::blocking::Client::new()
+        .post(server.url("/v1/plans"))
+        .json(&paper_case2())
+        .send()
+        .expect("POST")
+        .json()
+        .expect("JSON");
+    let doc = generated();
+    let schemas = &doc["components"]["schemas"];
+    check_object(schemas, &schemas["PlanDoc"], &body, "plan");
+    check_object(
+        schemas,
+        &schemas["SampleDoc"],
+        &body["samples"][0],
+        "sample",
+    );
+    check_object(schemas, &schemas["Summary"], &body["summary"], "summary");
+}
+
+fn check_object(schemas: &Value, schema: &Value, value: &Value, what: &str) {
+    let props = schema["properties"].as_object().expect("properties");
+    let obj = value.as_object().expect("object");
+    for key in obj.keys() {
+        assert!(props.contains_key(key), "{what}.{key} is not in the schema");
+    }
+    for key in props.keys() {
+        assert!(
+            obj.contains_key(key),
+            "{what}.{key} is documented but absent"
+        );
+    }
+    if let Some(r) = props.get("steady_state").and_then(|p| p["$ref"].as_str()) {
+        let name = r.rsplit('/').next().expect("name");
+        check_object(
+            schemas,
+            &schemas[name],
+            &value["steady_state"],
+            "steady_state",
+        );
+    }
+}
+
+/// For every documented numeric range of the request, the bound itself passes
+/// validation and a value just past it is refused at that field.
+#[test]
+fn documented_ranges_are_the_enforced_ones() {
+    let doc = generated();
+    let schemas = &doc["components"]["schemas"];
+    let library = RobotLibrary::built_in().expect("library");
+    let mut checked = 0;
+    for (schema, prefix) in [
+        ("PlanRequest", ""),
+        ("SolverRequest", "/solver"),
+        ("VelocityLimitRequest", "/velocity_limit"),
+        ("CircleRequest", "/path"),
+    ] {
+        for (field, p) in schemas[schema]["properties"].as_object().expect("props") {
+            let pointer = format!("{prefix}/{field}");
+            let integer = p["type"]
+                .as_array()
+                .map_or(p["type"] == "integer", |t| t.iter().any(|t| t == "integer"));
+            let bounds = [
+                (p.get("maximum"), 1.0, true),
+                (p.get("minimum"), -1.0, true),
+                (p.get("exclusiveMinimum"), -1.0, false),
+            ];
+            for (bound, dir, inclusive) in bounds {
+                let Some(b) = bound.and_then(Value::as_f64) else {
+                    continue;
+                };
+                let step = if integer {
+                    1.0
+                } else {
+                    b.abs().max(1e-3) * 1e-6
+                };
+                let outside = b + dir * step;
+                let errors = errors_with(&library, &pointer, number(outside, integer));
+                assert!(
+                    errors.iter().any(|e| e == &pointer),
+                    "{pointer} = {outside} (past {b}) was accepted"
+                );
+                let inside = if inclusive { b } else { b - dir * step };
+                let errors = errors_with(&library, &pointer, number(inside, integer));
+                assert!(
+                    !errors.iter().any(|e| e == &pointer),
+                    "{pointer} = {inside} (within {b}) was refused"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 20, "only {checked} bounds checked");
+}
+
+fn number(v: f64, integer: bool) -> Value {
+    if integer {
+        Value::from(v as i64)
+    } else {
+        Value::from(v)
+    }
+}
+
+/// The pointers of the validation errors of the paper's case with `pointer` set to `v`.
+/// Settings that would make the value meaningless elsewhere are adjusted (e.g. the
+/// duration's bound is checked with a sample interval that keeps it whole).
+fn errors_with(library: &RobotLibrary, pointer: &str, v: Value) -> Vec<String> {
+    let mut req = paper_case2();
+    let (parent, key) = pointer.rsplit_once('/').expect("pointer");
+    let parent = if parent.is_empty() { "" } else { parent };
+    req.pointer_mut(parent).expect("parent")[key] = v.clone();
+    if key == "duration" || key == "sample_interval" {
+        // Keep T/Ts whole and the sample count small, so only the bound is tested.
+        let x = v.as_f64().expect("number");
+        if key == "duration" {
+            req["sample_interval"] = Value::from(x.max(1e-4));
+        } else {
+            req["duration"] = Value::from(x.max(1e-4));
+        }
+    }
+    if key == "steady_state_from" {
+        req["duration"] = Value::from(v.as_f64().expect("n").max(1.0));
+        req["sample_interval"] = req["duration"].clone();
+    }
+    if ["h", "w"].contains(&key) {
+        // Keep φ(t) positive so that only the bound of the field is in question.
+        req["velocity_limit"]["w"] = Value::from(0.0);
+        req["velocity_limit"]["h"] = Value::from(1.0);
+        req["velocity_limit"][key] = v.clone();
+        if key == "w" {
+            req["velocity_limit"]["h"] = Value::from(1e4);
+        }
+    }
+    if ["damping", "iterations"].contains(&key) {
+        req["solver"]["algorithm"] = Value::from("dls");
+    }
+    let limits = Limits {
+        max_samples: usize::MAX,
+        ..Limits::default()
+    };
+    match PlanRequest::from_value(&req) {
+        Err(e) => e.errors.into_iter().map(|e| e.pointer).collect(),
+        Ok(r) => match r.validate(library, &limits) {
+            Ok(_) => Vec::new(),
+            Err(e) => e.errors.into_iter().map(|e| e.pointer).collect(),
+        },
+    }
+}
+
+#[test]
+fn docs_and_document_are_served_without_the_internet() {
+    let server = Server::start(config());
+    let get = |p: &str| {
+        let r = reqwest::blocking::get(server.url(p)).expect("GET");
+        assert_eq!(r.status(), 200, "{p}");
+        r.text().expect("text")
+    };
+    let served: Value = serde_json::from_str(&get("/openapi.json")).expect("JSON");
+    assert_eq!(served, generated());
+    let page = get("/docs");
+    assert!(
+        !page.contains("http://") && !page.contains("https://"),
+        "{page}"
+    );
+    for asset in [
+        "/docs/swagger-ui-bundle.js",
+        "/docs/swagger-ui.css",
+        "/docs/init.js",
+    ] {
+        assert!(page.contains(asset), "{asset}");
+        assert!(!get(asset).is_empty());
+    }
+    assert!(get("/docs/init.js").contains("/openapi.json"));
+}

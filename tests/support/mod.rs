@@ -1,0 +1,3 @@
+//! Helpers for the HTTP tests.
+
+pub mod server;
