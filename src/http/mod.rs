@@ -21,6 +21,7 @@ pub use store::StoreBounds;
 use crate::{Limits, RobotLibrary};
 use axum::Router;
 use axum::http::{HeaderName, HeaderValue, Method, Request, header};
+use axum::serve::ListenerExt as _;
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -237,6 +238,10 @@ pub async fn serve(
     let grace = state.config.grace;
     let shutdown = state.shutdown.clone();
     let mut draining = shutdown.subscribe();
+    // Answers are written in one go; do not let Nagle hold back their last segment.
+    let listener = listener.tap_io(|tcp| {
+        let _ = tcp.set_nodelay(true);
+    });
     let server = axum::serve(listener, app(state)).with_graceful_shutdown(async move {
         signal.await;
         tracing::info!("shutdown signal: draining open requests");

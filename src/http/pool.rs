@@ -65,8 +65,14 @@ impl SolvePool {
         self.permits.available_permits() > 0
     }
 
-    /// Plans `task` on a worker, or refuses at once when all are busy.
-    pub async fn solve(&self, task: Task) -> Result<Trajectory, SolveError> {
+    /// Plans `task` on a worker, or refuses at once when all are busy, then runs `finish`
+    /// on the finished trajectory on the same thread: rendering a long plan is CPU work
+    /// too, and doing it there saves a second trip through the blocking pool.
+    pub async fn solve<R: Send + 'static>(
+        &self,
+        task: Task,
+        finish: impl FnOnce(Trajectory) -> R + Send + 'static,
+    ) -> Result<R, SolveError> {
         let Ok(permit) = self.permits.clone().try_acquire_owned() else {
             self.metrics.solve_rejected();
             return Err(SolveError::Busy {
@@ -84,11 +90,19 @@ impl SolvePool {
             let started = Instant::now();
             let result = crate::plan(&task, &flag);
             metrics.solves_running_add(-1);
-            match &result {
-                Ok(_) => metrics.record_solve(started.elapsed()),
-                Err(PlanError::Cancelled) => metrics.solve_cancelled(),
+            match result {
+                Ok(traj) if !traj.is_finite() => Err(SolveError::Internal(
+                    "the plan holds a non-finite number".into(),
+                )),
+                Ok(traj) => {
+                    metrics.record_solve(started.elapsed());
+                    Ok(finish(traj))
+                }
+                Err(PlanError::Cancelled) => {
+                    metrics.solve_cancelled();
+                    Err(SolveError::Cancelled)
+                }
             }
-            result
         });
         let outcome = tokio::time::timeout(self.timeout, handle).await;
         drop(guard);
@@ -98,11 +112,7 @@ impl SolvePool {
                 Err(SolveError::TimedOut(self.timeout))
             }
             Ok(Err(join)) => Err(SolveError::Internal(format!("the solve failed: {join}"))),
-            Ok(Ok(Err(PlanError::Cancelled))) => Err(SolveError::Cancelled),
-            Ok(Ok(Ok(traj))) if !traj.is_finite() => Err(SolveError::Internal(
-                "the plan holds a non-finite number".into(),
-            )),
-            Ok(Ok(Ok(traj))) => Ok(traj),
+            Ok(Ok(result)) => result,
         }
     }
 }

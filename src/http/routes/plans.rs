@@ -39,18 +39,24 @@ pub async fn create_plan(
     PlanBody(request): PlanBody,
 ) -> Result<Response, Problem> {
     let task = request.validate(&st.library, &st.config.limits)?;
-    let mut traj = st.pool.solve(task).await.map_err(solve_problem)?;
-    let size = traj.heap_bytes();
-    let bounds = st.store.bounds();
-    if size > bounds.max_bytes {
-        traj.add_warning(format!(
-            "the plan ({size} bytes) is larger than the plan store ({} bytes); it was not stored",
-            bounds.max_bytes
-        ));
-    }
-    let traj = Arc::new(traj);
-    let id = st.store.insert(traj.clone());
-    let mut resp = render(traj, id.clone(), format).await?;
+    let store = st.store.clone();
+    let (rendered, id) = st
+        .pool
+        .solve(task, move |mut traj| {
+            let size = traj.heap_bytes();
+            let limit = store.bounds().max_bytes;
+            if size > limit {
+                traj.add_warning(format!(
+                    "the plan ({size} bytes) is larger than the plan store ({limit} bytes); it was not stored"
+                ));
+            }
+            let traj = Arc::new(traj);
+            let id = store.insert(traj.clone());
+            (render(&traj, id.clone(), format), id)
+        })
+        .await
+        .map_err(solve_problem)?;
+    let mut resp = rendered?;
     if let Some(id) = id {
         *resp.status_mut() = StatusCode::CREATED;
         if let Ok(v) = HeaderValue::from_str(&format!("/v1/plans/{id}")) {
@@ -88,7 +94,10 @@ pub async fn get_plan(
             st.store.bounds().max_bytes
         ))
     })?;
-    render(traj, Some(id), format).await
+    // Rendering a long plan takes a while; keep it off the runtime's threads.
+    tokio::task::spawn_blocking(move || render(&traj, Some(id), format))
+        .await
+        .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
 }
 
 /// The response body: the trajectory with its id first.
@@ -100,24 +109,17 @@ struct Body<'a> {
     plan: &'a Trajectory,
 }
 
-/// Serialises a plan on the blocking pool: a long plan is tens of megabytes of text,
-/// which would stall the runtime's threads.
-async fn render(
-    traj: Arc<Trajectory>,
-    id: Option<String>,
-    format: Format,
-) -> Result<Response, Problem> {
-    let bytes = tokio::task::spawn_blocking(move || match format {
-        Format::Json => serde_json::to_vec(&Body { id, plan: &traj }).map_err(|e| e.to_string()),
+/// The plan as a response body in `format`. CPU work: callers run it off the runtime.
+fn render(traj: &Trajectory, id: Option<String>, format: Format) -> Result<Response, Problem> {
+    let bytes = match format {
+        Format::Json => serde_json::to_vec(&Body { id, plan: traj }).map_err(|e| e.to_string()),
         Format::Csv => {
             let mut out = Vec::with_capacity(traj.len() * 24 * (traj.dof() + 5));
             traj.write_csv(&mut out)
                 .map(|()| out)
                 .map_err(|e| e.to_string())
         }
-    })
-    .await
-    .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
+    }
     .map_err(Problem::internal)?;
     Ok(([(header::CONTENT_TYPE, format.content_type())], bytes).into_response())
 }

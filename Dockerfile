@@ -1,0 +1,34 @@
+# basplan: multi-stage build. Written carefully but not built here (no Docker engine on
+# the development machines); see README, "Container".
+#
+#   docker build -t basplan .
+#   docker run --rm -p 8080:8080 basplan
+
+FROM rust:1.88-bookworm AS build
+WORKDIR /src
+# Dependencies first, so that a source change does not refetch them.
+COPY Cargo.toml Cargo.lock ./
+COPY src ./src
+COPY robots ./robots
+COPY assets ./assets
+COPY benches ./benches
+COPY examples ./examples
+RUN cargo build --release --locked --bin basplan
+
+FROM debian:bookworm-slim
+# curl only for the health check.
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends curl ca-certificates \
+    && rm -rf /var/lib/apt/lists/* \
+    && useradd --system --uid 10001 --no-create-home basplan
+COPY --from=build /src/target/release/basplan /usr/local/bin/basplan
+USER basplan
+# Listen on every interface inside the container; publish the port to choose who reaches it.
+ENV BASPLAN_BIND=0.0.0.0:8080 \
+    BASPLAN_LOG_FORMAT=json
+EXPOSE 8080
+HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
+    CMD curl -fsS http://127.0.0.1:8080/healthz || exit 1
+STOPSIGNAL SIGTERM
+ENTRYPOINT ["/usr/local/bin/basplan"]
+CMD ["serve"]

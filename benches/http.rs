@@ -1,0 +1,254 @@
+//! Plans per second through HTTP against plans per second through the library, in one
+//! process, on the same request (the paper's KUKA case, seed 1):
+//!
+//! * library: one thread per core, each validating the parsed request into a task and
+//!   planning it, in a loop;
+//! * HTTP: the real server on 127.0.0.1 (default settings: one solve worker per core),
+//!   and one keep-alive client connection per core, each POSTing the request and reading
+//!   the whole JSON answer, in a loop. The client is a few lines over `TcpStream`, so
+//!   that its own CPU time, taken from the same cores, stays small.
+//!
+//! The two phases alternate twice (library, HTTP, library, HTTP) for `BENCH_SECS` seconds
+//! each (default 8) so that drift of the machine shows up as a spread rather than a bias.
+//! Prints plans/s, the ratio HTTP / library, and p50/p99 latency of each.
+//!
+//! Run: `cargo bench --bench http`.
+
+use basplan::http::{AppState, Config};
+use basplan::{Limits, PlanRequest, RobotLibrary};
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+fn request_text() -> String {
+    let path = format!(
+        "{}/examples/paper-case2-iiwa7.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    std::fs::read_to_string(path).expect("example")
+}
+
+/// Runs `work` on `threads` threads for `secs`; returns (count, per-call latencies).
+fn run_phase(
+    threads: usize,
+    secs: f64,
+    work: impl Fn() -> bool + Send + Sync + 'static,
+) -> (u64, Vec<Duration>, u64) {
+    let work = Arc::new(work);
+    let stop = Arc::new(AtomicBool::new(false));
+    let failures = Arc::new(AtomicU64::new(0));
+    let handles: Vec<_> = (0..threads)
+        .map(|_| {
+            let (work, stop, failures) = (work.clone(), stop.clone(), failures.clone());
+            std::thread::spawn(move || {
+                let mut lat = Vec::new();
+                while !stop.load(Ordering::Relaxed) {
+                    let t = Instant::now();
+                    if work() {
+                        lat.push(t.elapsed());
+                    } else {
+                        failures.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+                lat
+            })
+        })
+        .collect();
+    std::thread::sleep(Duration::from_secs_f64(secs));
+    stop.store(true, Ordering::Relaxed);
+    let mut all = Vec::new();
+    for h in handles {
+        all.extend(h.join().expect("bench thread"));
+    }
+    (all.len() as u64, all, failures.load(Ordering::Relaxed))
+}
+
+fn percentile(sorted: &[Duration], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
+    sorted[i].as_secs_f64() * 1e3
+}
+
+fn start_server(workers: usize) -> SocketAddr {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .enable_all()
+            .build()
+            .expect("runtime");
+        rt.block_on(async move {
+            let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+                .await
+                .expect("bind");
+            tx.send(listener.local_addr().expect("addr")).expect("send");
+            let config = Config {
+                workers,
+                ..Config::default()
+            };
+            let state = AppState::new(config, RobotLibrary::built_in().expect("robots"));
+            basplan::http::serve(listener, state, std::future::pending())
+                .await
+                .expect("serve");
+        });
+    });
+    rx.recv().expect("server address")
+}
+
+/// Sends one request on a keep-alive connection and reads the whole answer; true on a 2xx.
+fn exchange(stream: &mut std::net::TcpStream, request: &[u8]) -> bool {
+    use std::io::{Read, Write};
+    if stream.write_all(request).is_err() {
+        return false;
+    }
+    let mut buf = Vec::with_capacity(128 << 10);
+    let mut chunk = vec![0u8; 64 << 10];
+    let head_end = loop {
+        match stream.read(&mut chunk) {
+            Ok(0) | Err(_) => return false,
+            Ok(n) => buf.extend_from_slice(&chunk[..n]),
+        }
+        if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
+            break i + 4;
+        }
+    };
+    let head = String::from_utf8_lossy(&buf[..head_end]).to_ascii_lowercase();
+    let ok = head.starts_with("http/1.1 2");
+    let Some(len) = head
+        .lines()
+        .find_map(|l| l.strip_prefix("content-length:"))
+        .and_then(|v| v.trim().parse::<usize>().ok())
+    else {
+        return false;
+    };
+    while buf.len() < head_end + len {
+        match stream.read(&mut chunk) {
+            Ok(0) | Err(_) => return false,
+            Ok(n) => buf.extend_from_slice(&chunk[..n]),
+        }
+    }
+    ok && len > 0
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; this harness takes no other arguments.
+    let secs: f64 = std::env::var("BENCH_SECS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(8.0);
+    let cores = std::env::var("BENCH_CONNECTIONS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
+    let text = request_text();
+    let library = Arc::new(RobotLibrary::built_in().expect("robots"));
+    let request = PlanRequest::from_json(&text).expect("request");
+    let addr = start_server(cores);
+
+    let lib_work = {
+        let (library, request) = (library.clone(), request.clone());
+        move || {
+            let task = request
+                .validate(&library, &Limits::default())
+                .expect("valid");
+            let traj = basplan::plan(&task, &AtomicBool::new(false)).expect("plan");
+            std::hint::black_box(traj.len()) > 0
+        }
+    };
+    // A lean HTTP/1.1 client: one keep-alive connection per thread, the request written
+    // in one call, the answer read by its Content-Length. Its own CPU use is small, so
+    // the figure measures the server rather than the client.
+    thread_local! {
+        static CONN: std::cell::RefCell<Option<std::net::TcpStream>> =
+            const { std::cell::RefCell::new(None) };
+    }
+    let http_work = {
+        let raw = format!(
+            "POST /v1/plans HTTP/1.1\r\nHost: bench\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{text}",
+            text.len()
+        );
+        move || {
+            CONN.with(|c| {
+                let mut c = c.borrow_mut();
+                let stream = c.get_or_insert_with(|| {
+                    let s = std::net::TcpStream::connect(addr).expect("connect");
+                    s.set_nodelay(true).expect("nodelay");
+                    s
+                });
+                let ok = exchange(stream, raw.as_bytes());
+                if !ok {
+                    *c = None;
+                }
+                ok
+            })
+        }
+    };
+
+    println!(
+        "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} cores; {secs} s per phase"
+    );
+    let (mut lib_n, mut http_n, mut http_fail) = (0u64, 0u64, 0u64);
+    let (mut lib_lat, mut http_lat) = (Vec::new(), Vec::new());
+    let (mut lib_t, mut http_t) = (0.0, 0.0);
+    let mut rates = Vec::new();
+    // A short warm-up of both paths (page faults, connection set-up, branch predictors).
+    run_phase(cores, 1.0, lib_work.clone());
+    run_phase(cores, 1.0, http_work.clone());
+    for round in 1..=2 {
+        let (n, lat, _) = run_phase(cores, secs, lib_work.clone());
+        let lib_rate = n as f64 / secs;
+        lib_n += n;
+        lib_t += secs;
+        lib_lat.extend(lat);
+        let (n, lat, fail) = run_phase(cores, secs, http_work.clone());
+        let http_rate = n as f64 / secs;
+        http_n += n;
+        http_t += secs;
+        http_fail += fail;
+        http_lat.extend(lat);
+        println!(
+            "round {round}: library {lib_rate:.1} plans/s, HTTP {http_rate:.1} plans/s, ratio {:.3}",
+            http_rate / lib_rate
+        );
+        rates.push(http_rate / lib_rate);
+    }
+    let metrics = reqwest::blocking::get(format!("http://{addr}/metrics"))
+        .and_then(|r| r.text())
+        .unwrap_or_default();
+    let metric = |name: &str| {
+        metrics
+            .lines()
+            .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    println!(
+        "server-side mean solve time under HTTP: {:.2} ms",
+        metric("basplan_solve_duration_seconds_sum")
+            / metric("basplan_solve_duration_seconds_count")
+            * 1e3
+    );
+    lib_lat.sort();
+    http_lat.sort();
+    let (lib_rate, http_rate) = (lib_n as f64 / lib_t, http_n as f64 / http_t);
+    println!(
+        "library: {lib_rate:.1} plans/s over {lib_n} plans; latency p50 {:.2} ms, p99 {:.2} ms",
+        percentile(&lib_lat, 0.5),
+        percentile(&lib_lat, 0.99)
+    );
+    println!(
+        "HTTP:    {http_rate:.1} plans/s over {http_n} plans ({http_fail} failed); latency p50 {:.2} ms, p99 {:.2} ms",
+        percentile(&http_lat, 0.5),
+        percentile(&http_lat, 0.99)
+    );
+    println!(
+        "ratio HTTP / library: {:.3} (rounds: {})",
+        http_rate / lib_rate,
+        rates
+            .iter()
+            .map(|r| format!("{r:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+}
