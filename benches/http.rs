@@ -14,9 +14,11 @@
 //!
 //! Run: `cargo bench --bench http`.
 
-use basplan::http::{AppState, Config};
+#[path = "../tests/support/server.rs"]
+mod server;
+
+use basplan::http::Config;
 use basplan::{Limits, PlanRequest, RobotLibrary};
-use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -72,31 +74,6 @@ fn percentile(sorted: &[Duration], p: f64) -> f64 {
     sorted[i].as_secs_f64() * 1e3
 }
 
-fn start_server(workers: usize) -> SocketAddr {
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .enable_all()
-            .build()
-            .expect("runtime");
-        rt.block_on(async move {
-            let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
-                .await
-                .expect("bind");
-            tx.send(listener.local_addr().expect("addr")).expect("send");
-            let config = Config {
-                workers,
-                ..Config::default()
-            };
-            let state = AppState::new(config, RobotLibrary::built_in().expect("robots"));
-            basplan::http::serve(listener, state, std::future::pending())
-                .await
-                .expect("serve");
-        });
-    });
-    rx.recv().expect("server address")
-}
-
 /// Sends one request on a keep-alive connection and reads the whole answer; true on a 2xx.
 fn exchange(stream: &mut std::net::TcpStream, request: &[u8]) -> bool {
     use std::io::{Read, Write};
@@ -145,7 +122,11 @@ fn main() {
     let text = request_text();
     let library = Arc::new(RobotLibrary::built_in().expect("robots"));
     let request = PlanRequest::from_json(&text).expect("request");
-    let addr = start_server(cores);
+    let server = server::Server::start(Config {
+        workers: cores,
+        ..Config::default()
+    });
+    let addr = server.addr;
 
     let lib_work = {
         let (library, request) = (library.clone(), request.clone());
@@ -214,15 +195,7 @@ fn main() {
         );
         rates.push(http_rate / lib_rate);
     }
-    let metrics = reqwest::blocking::get(format!("http://{addr}/metrics"))
-        .and_then(|r| r.text())
-        .unwrap_or_default();
-    let metric = |name: &str| {
-        metrics
-            .lines()
-            .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
-    };
+    let metric = |name: &str| server.metric(name);
     println!(
         "server-side mean solve time under HTTP: {:.2} ms",
         metric("basplan_solve_duration_seconds_sum")
