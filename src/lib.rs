@@ -6,6 +6,7 @@
 //! the paper's Algorithm 1, and the result is a [`Trajectory`] with its summary. This
 //! library has no web dependency; the HTTP service and the CLI translate to and from it.
 
+pub mod compare;
 #[cfg(feature = "server")]
 pub mod http;
 pub mod kinematics;

@@ -45,6 +45,99 @@ enum Command {
     },
     /// List the built-in robots as JSON.
     Robots,
+    /// Run the paper's comparison on a request: every algorithm over the same seeds at an
+    /// equal budget (Table 1), to an equal precision (Table 2), and BAS parameter sweeps
+    /// (Figs. 4–6). Prints Markdown tables; `--json` writes every run and row.
+    Compare(CompareArgs),
+}
+
+/// Settings of `basplan compare`.
+#[derive(Args)]
+struct CompareArgs {
+    /// The plan request (see examples/); `-` reads standard input.
+    request: PathBuf,
+    /// Runs per algorithm and setting.
+    #[arg(long, default_value_t = 25)]
+    runs: u32,
+    /// Seeds are first-seed .. first-seed + runs.
+    #[arg(long, default_value_t = 1)]
+    first_seed: u64,
+    /// Algorithms to compare.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "bas,dls,ga,pso,firefly,qpso"
+    )]
+    algorithms: Vec<String>,
+    /// Equal-evaluation budget per sample (Table 1); 0 skips it.
+    #[arg(long, default_value_t = 500)]
+    evaluations_per_sample: u64,
+    /// Equal-time budget per sample in µs (Table 1); 0 skips it.
+    #[arg(long, default_value_t = 50.0)]
+    microseconds_per_sample: f64,
+    /// Error bands of the equal-precision experiment (Table 2), m; `none` skips it.
+    #[arg(long, value_delimiter = ',', default_value = "0.001")]
+    bands: Vec<String>,
+    /// A BAS sweep `param=v1,v2,...` (explorations, c1, c2); repeat for several. Default:
+    /// explorations=1,5,50, c1=0.5,5,25 and c2=0.5,5,25. `none` skips the sweeps.
+    #[arg(long = "sweep")]
+    sweeps: Vec<String>,
+    /// Write the full report (every run, every row) as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+impl CompareArgs {
+    fn options(&self) -> Result<basplan::compare::CompareOptions, String> {
+        let defaults = basplan::compare::CompareOptions::default();
+        let sweeps = if self.sweeps.is_empty() {
+            defaults.sweeps
+        } else if self.sweeps.iter().any(|s| s == "none") {
+            Vec::new()
+        } else {
+            self.sweeps
+                .iter()
+                .map(|s| {
+                    let (name, values) = s
+                        .split_once('=')
+                        .ok_or_else(|| format!("--sweep '{s}': expected param=v1,v2,..."))?;
+                    let values = values
+                        .split(',')
+                        .map(|v| {
+                            v.trim()
+                                .parse::<f64>()
+                                .map_err(|e| format!("--sweep '{s}': {e}"))
+                        })
+                        .collect::<Result<Vec<_>, _>>()?;
+                    Ok((name.to_owned(), values))
+                })
+                .collect::<Result<Vec<_>, String>>()?
+        };
+        if self.runs == 0 {
+            return Err("--runs must be at least 1".into());
+        }
+        let bands = self
+            .bands
+            .iter()
+            .filter(|b| b.as_str() != "none")
+            .map(|b| {
+                b.trim()
+                    .parse::<f64>()
+                    .map_err(|e| format!("--bands '{b}': {e}"))
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Ok(basplan::compare::CompareOptions {
+            runs: self.runs,
+            first_seed: self.first_seed,
+            algorithms: self.algorithms.clone(),
+            evaluations_per_sample: (self.evaluations_per_sample > 0)
+                .then_some(self.evaluations_per_sample),
+            microseconds_per_sample: (self.microseconds_per_sample > 0.0)
+                .then_some(self.microseconds_per_sample),
+            bands,
+            sweeps,
+        })
+    }
 }
 
 /// Server settings; every flag also reads an environment variable.
@@ -164,18 +257,30 @@ fn run(cli: Cli) -> Result<(), String> {
             let infos: Vec<_> = library.iter().map(|r| r.info()).collect();
             write_json(None, &infos)
         }
+        Command::Compare(args) => {
+            let options = args.options()?;
+            let req = read_request(&args.request)?;
+            let report = basplan::compare::compare(
+                &req,
+                &library,
+                &Limits::default(),
+                &options,
+                &AtomicBool::new(false),
+            )
+            .map_err(|e| e.to_string())?;
+            if let Some(path) = args.json {
+                write_json(Some(path), &report)?;
+            }
+            std::io::stdout()
+                .write_all(report.markdown().as_bytes())
+                .map_err(|e| format!("stdout: {e}"))
+        }
         Command::Plan {
             request,
             out,
             summary,
         } => {
-            let text = if request.as_os_str() == "-" {
-                std::io::read_to_string(std::io::stdin()).map_err(|e| format!("stdin: {e}"))?
-            } else {
-                std::fs::read_to_string(&request)
-                    .map_err(|e| format!("{}: {e}", request.display()))?
-            };
-            let req = PlanRequest::from_json(&text).map_err(|e| e.to_string())?;
+            let req = read_request(&request)?;
             let task = req
                 .validate(&library, &Limits::default())
                 .map_err(|e| e.to_string())?;
@@ -193,6 +298,16 @@ fn run(cli: Cli) -> Result<(), String> {
             }
         }
     }
+}
+
+/// Reads and parses a plan request file (`-` is standard input).
+fn read_request(path: &std::path::Path) -> Result<PlanRequest, String> {
+    let text = if path.as_os_str() == "-" {
+        std::io::read_to_string(std::io::stdin()).map_err(|e| format!("stdin: {e}"))?
+    } else {
+        std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?
+    };
+    PlanRequest::from_json(&text).map_err(|e| e.to_string())
 }
 
 /// Runs the server until SIGTERM or Ctrl-C, then exits within the grace period.

@@ -13,7 +13,7 @@
 //! The margin is a few parts per billion: it absorbs the rounding of `θ + s − θ`, so the
 //! reported `|θ̇| / limit` is at most 1 exactly rather than 1 + 1 ulp.
 
-use crate::solve::Objective;
+use crate::solve::{Budget, Objective};
 use crate::task::Task;
 use crate::trajectory::{Counters, Header, Trajectory};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -101,17 +101,24 @@ pub fn plan(task: &Task, cancel: &AtomicBool) -> Result<Trajectory, PlanError> {
             }
         }
         let mut accepted = false;
+        let sample_started = Instant::now();
         for attempt in 0..task.accept.max_rounds {
             counters.rounds += 1;
             let f = solver.round(&mut objective, &current, fitness, &mut best, attempt);
             let improved = f < fitness;
             current.copy_from_slice(&best);
             fitness = f;
-            if fitness <= band2 || fitness < previous_fitness {
-                accepted = true;
+            let done = match task.accept.budget {
+                None => fitness <= band2 || fitness < previous_fitness,
+                Some(Budget::Evaluations(n)) => objective.evaluations() >= n,
+                Some(Budget::Time(t)) => sample_started.elapsed() >= t,
+            };
+            if done {
+                accepted = task.accept.budget.is_none() || fitness <= band2;
                 break;
             }
             if !improved && solver.is_deterministic() {
+                accepted = task.accept.budget.is_some() && fitness <= band2;
                 break;
             }
         }

@@ -93,3 +93,55 @@ fn robots_lists_the_built_in_library() {
             .contains("98")
     );
 }
+
+#[test]
+fn compare_prints_tables_and_writes_the_report() {
+    let dir = std::env::temp_dir().join(format!("basplan-compare-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp dir");
+    let file = dir.join("report.json");
+    let out = basplan(&[
+        "compare",
+        "examples/paper-case1-five-link.json",
+        "--runs",
+        "2",
+        "--algorithms",
+        "bas,ga",
+        "--evaluations-per-sample",
+        "50",
+        "--microseconds-per-sample",
+        "0",
+        "--sweep",
+        "c2=0.5,1",
+        "--json",
+        file.to_str().expect("utf-8 path"),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = String::from_utf8_lossy(&out.stdout);
+    assert!(md.contains("| ga | 0.001 |"), "{md}");
+    assert!(md.contains("| c2=0.5 |"), "{md}");
+    assert!(
+        !md.contains("wall time"),
+        "the time budget was turned off: {md}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).expect("report")).expect("JSON");
+    assert_eq!(report["seeds"], serde_json::json!([1, 2]));
+    // bas and ga × (evaluation budget + precision) + 2 sweep settings, 2 runs each.
+    assert_eq!(
+        report["runs"].as_array().map(Vec::len),
+        Some((2 * 2 + 2) * 2)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let bad = basplan(&[
+        "compare",
+        "examples/paper-case1-five-link.json",
+        "--sweep",
+        "q=1",
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown sweep parameter 'q'"));
+}

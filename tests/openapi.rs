@@ -191,8 +191,22 @@ fn errors_with(library: &RobotLibrary, pointer: &str, v: Value) -> Vec<String> {
             req["velocity_limit"]["h"] = Value::from(1e4);
         }
     }
-    if ["damping", "iterations"].contains(&key) {
-        req["solver"]["algorithm"] = Value::from("dls");
+    let owner = match key {
+        "damping" | "iterations" => Some("dls"),
+        "population" | "crossover_rate" | "mutation_rate" | "mutation_scale" | "elite" => {
+            Some("ga")
+        }
+        "inertia" | "cognitive" | "social" | "max_velocity" => Some("pso"),
+        "alpha" | "beta0" | "gamma" => Some("firefly"),
+        "contraction" => Some("qpso"),
+        _ => None,
+    };
+    if let Some(algorithm) = owner {
+        req["solver"]["algorithm"] = Value::from(algorithm);
+    }
+    if key == "elite" {
+        // The elite bound is the population's; check it at the largest population.
+        req["solver"]["population"] = Value::from(1000);
     }
     let limits = Limits {
         max_samples: usize::MAX,

@@ -279,7 +279,7 @@ fn bad_input_names_the_field_and_the_limit() {
         "unknown variant",
     );
     assert_names(
-        set("/solver", json!({"algorithm": "pso"})),
+        set("/solver", json!({"algorithm": "annealing"})),
         "/solver/algorithm",
         "unknown algorithm",
     );

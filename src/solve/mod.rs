@@ -10,9 +10,19 @@
 
 mod bas;
 mod dls;
+mod firefly;
+mod ga;
+mod population;
+mod pso;
+mod qpso;
 
 pub use bas::{Bas, BasParams};
 pub use dls::{Dls, DlsParams};
+pub use firefly::{Firefly, FireflyParams};
+pub use ga::{Ga, GaParams};
+pub use population::{Method, Population, PopulationParams, PopulationSolver};
+pub use pso::{Pso, PsoParams};
+pub use qpso::{Qpso, QpsoParams};
 
 use crate::kinematics::DhChain;
 use crate::task::Workspace;
@@ -31,6 +41,21 @@ pub enum SolverSettings {
     Bas(BasParams),
     /// Damped least squares on the position Jacobian, the conventional baseline.
     Dls(DlsParams),
+    /// A population method of the paper's comparison.
+    Population(PopulationParams, PopulationMethod),
+}
+
+/// The population methods the paper compares BAS against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PopulationMethod {
+    /// Real-coded genetic algorithm.
+    Ga(GaParams),
+    /// Particle swarm optimisation.
+    Pso(PsoParams),
+    /// Firefly algorithm.
+    Firefly(FireflyParams),
+    /// Quantum-behaved PSO.
+    Qpso(QpsoParams),
 }
 
 impl SolverSettings {
@@ -39,6 +64,10 @@ impl SolverSettings {
         match self {
             SolverSettings::Bas(_) => "bas",
             SolverSettings::Dls(_) => "dls",
+            SolverSettings::Population(_, PopulationMethod::Ga(_)) => "ga",
+            SolverSettings::Population(_, PopulationMethod::Pso(_)) => "pso",
+            SolverSettings::Population(_, PopulationMethod::Firefly(_)) => "firefly",
+            SolverSettings::Population(_, PopulationMethod::Qpso(_)) => "qpso",
         }
     }
 
@@ -47,6 +76,26 @@ impl SolverSettings {
         match self {
             SolverSettings::Bas(p) => Box::new(Bas::new(p.clone(), dof, seed)),
             SolverSettings::Dls(p) => Box::new(Dls::new(p.clone(), dof)),
+            SolverSettings::Population(pop, method) => {
+                let n = pop.size as usize;
+                match *method {
+                    PopulationMethod::Ga(p) => {
+                        Box::new(PopulationSolver::new(Ga::new(p, n, dof), *pop, dof, seed))
+                    }
+                    PopulationMethod::Pso(p) => {
+                        Box::new(PopulationSolver::new(Pso::new(p, n, dof), *pop, dof, seed))
+                    }
+                    PopulationMethod::Firefly(p) => Box::new(PopulationSolver::new(
+                        Firefly::new(p, n, dof),
+                        *pop,
+                        dof,
+                        seed,
+                    )),
+                    PopulationMethod::Qpso(p) => {
+                        Box::new(PopulationSolver::new(Qpso::new(p, n, dof), *pop, dof, seed))
+                    }
+                }
+            }
         }
     }
 }
@@ -58,6 +107,19 @@ pub struct AcceptRule {
     pub error_band: f64,
     /// Rounds per sample before the best point is taken and the sample flagged.
     pub max_rounds: u32,
+    /// Spend exactly this much per sample instead of stopping at the band (the paper's
+    /// equal-budget comparison); the rounds are still capped by `max_rounds`.
+    pub budget: Option<Budget>,
+}
+
+/// A per-sample budget for equal-budget comparisons.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Budget {
+    /// At least this many forward-kinematics evaluations (whole rounds: the last round
+    /// may pass it).
+    Evaluations(u64),
+    /// Rounds until this much wall time has passed at the sample.
+    Time(std::time::Duration),
 }
 
 /// A per-sample search method.
@@ -154,6 +216,29 @@ impl<'a> Objective<'a> {
         for (((o, &b), &d), (&lo, &hi)) in out.iter_mut().zip(base).zip(dir).zip(bounds) {
             // max/min rather than clamp: clamp panics on lo > hi, which validation excludes.
             *o = (b + scale * d).max(lo).min(hi);
+        }
+    }
+
+    /// Joints from box coordinates: `q = lower + u·(upper − lower)`, kept inside the box
+    /// against rounding.
+    #[inline]
+    pub fn from_unit(&self, u: &[f64], q: &mut [f64]) {
+        let bounds = self.lower.iter().zip(self.upper);
+        for ((q, &u), (&lo, &hi)) in q.iter_mut().zip(u).zip(bounds) {
+            *q = (lo + u * (hi - lo)).max(lo).min(hi);
+        }
+    }
+
+    /// Box coordinates of joints inside the box; 0 for a joint whose box has no width.
+    pub fn to_unit(&self, q: &[f64], u: &mut [f64]) {
+        let bounds = self.lower.iter().zip(self.upper);
+        for ((u, &q), (&lo, &hi)) in u.iter_mut().zip(q).zip(bounds) {
+            let w = hi - lo;
+            *u = if w > 0.0 {
+                ((q - lo) / w).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
         }
     }
 

@@ -17,7 +17,10 @@ pub use velocity::VelocityProfile;
 pub use workspace::Workspace;
 
 use crate::robot::{Robot, RobotLibrary};
-use crate::solve::{AcceptRule, BasParams, DlsParams, SolverSettings};
+use crate::solve::{
+    AcceptRule, BasParams, DlsParams, FireflyParams, GaParams, PopulationMethod, PopulationParams,
+    PsoParams, QpsoParams, SolverSettings,
+};
 use crate::validation::{Problems, ValidationError};
 use nalgebra::Vector3;
 use rand::Rng as _;
@@ -54,6 +57,32 @@ pub mod defaults {
     pub const DLS_DAMPING_M: f64 = 0.01;
     /// DLS iterations per round.
     pub const DLS_ITERATIONS: u64 = 20;
+    /// Candidates per generation of GA, PSO, firefly and QPSO.
+    pub const POPULATION: u64 = 20;
+    /// Generations per round of GA, PSO, firefly and QPSO.
+    pub const POPULATION_ITERATIONS: u64 = 10;
+    /// GA crossover probability.
+    pub const GA_CROSSOVER: f64 = 0.9;
+    /// GA per-gene mutation probability.
+    pub const GA_MUTATION_RATE: f64 = 0.1;
+    /// GA mutation standard deviation (box widths).
+    pub const GA_MUTATION_SCALE: f64 = 0.1;
+    /// GA elite count.
+    pub const GA_ELITE: u64 = 2;
+    /// PSO inertia weight (Clerc–Kennedy constriction value).
+    pub const PSO_INERTIA: f64 = 0.729;
+    /// PSO cognitive and social pulls (Clerc–Kennedy).
+    pub const PSO_PULL: f64 = 1.494;
+    /// PSO velocity clamp (box widths per generation).
+    pub const PSO_MAX_VELOCITY: f64 = 0.2;
+    /// Firefly randomisation α (box widths).
+    pub const FIREFLY_ALPHA: f64 = 0.2;
+    /// Firefly attractiveness at distance 0.
+    pub const FIREFLY_BETA0: f64 = 1.0;
+    /// Firefly light absorption (per squared box width).
+    pub const FIREFLY_GAMMA: f64 = 1.0;
+    /// QPSO contraction–expansion coefficient.
+    pub const QPSO_CONTRACTION: f64 = 0.75;
 }
 
 /// Caps on what one request may ask for; the HTTP layer makes them configurable.
@@ -122,6 +151,20 @@ impl Task {
     pub fn time(&self, k: usize) -> f64 {
         k as f64 * self.sample_interval
     }
+    /// The same task spending `budget` at every sample instead of stopping at the error
+    /// band, with the round cap raised to `max_rounds` (for equal-budget comparisons).
+    pub fn with_budget(&self, budget: crate::solve::Budget, max_rounds: u32) -> Task {
+        let mut t = self.clone();
+        t.accept.budget = Some(budget);
+        t.accept.max_rounds = max_rounds;
+        t
+    }
+
+    /// The error band (m).
+    pub fn error_band(&self) -> f64 {
+        self.accept.error_band
+    }
+
     /// The same task with another seed (for repeated runs).
     pub fn with_seed(&self, seed: u64) -> Task {
         Task {
@@ -399,6 +442,44 @@ fn validate_points(p: &mut Problems, points: &[[f64; 3]]) -> Option<Vec<Vector3<
     checked.into_iter().map(|v| v.map(vec3)).collect()
 }
 
+/// The parameters each algorithm takes, besides `seed`, `error_band`, `predict` and
+/// `max_rounds`. A parameter given for another algorithm is an error, so that a typo or a
+/// wrong algorithm name never falls back silently to a default.
+const ALGORITHMS: [(&str, &[&str]); 6] = [
+    ("bas", &["c1", "c2", "explorations"]),
+    ("dls", &["damping", "iterations"]),
+    (
+        "ga",
+        &[
+            "population",
+            "iterations",
+            "crossover_rate",
+            "mutation_rate",
+            "mutation_scale",
+            "elite",
+        ],
+    ),
+    (
+        "pso",
+        &[
+            "population",
+            "iterations",
+            "inertia",
+            "cognitive",
+            "social",
+            "max_velocity",
+        ],
+    ),
+    (
+        "firefly",
+        &["population", "iterations", "alpha", "beta0", "gamma"],
+    ),
+    ("qpso", &["population", "iterations", "contraction"]),
+];
+
+/// Most candidates in a population.
+const MAX_POPULATION: u64 = 1_000;
+
 fn validate_solver(
     p: &mut Problems,
     s: &SolverRequest,
@@ -417,18 +498,33 @@ fn validate_solver(
         limits.max_rounds,
     );
     let algorithm = s.algorithm.as_deref().unwrap_or("bas");
-    let reject = |p: &mut Problems, name: &str, given: bool| {
-        if given {
+    let Some((_, allowed)) = ALGORITHMS.iter().find(|(a, _)| *a == algorithm) else {
+        let known: Vec<&str> = ALGORITHMS.iter().map(|(a, _)| *a).collect();
+        p.push(
+            "/solver/algorithm",
+            format!(
+                "unknown algorithm '{algorithm}'; known: {}",
+                known.join(", ")
+            ),
+        );
+        return None;
+    };
+    for (name, given) in s.specific_parameters() {
+        if given && !allowed.contains(&name) {
             p.push(
                 format!("/solver/{name}"),
-                format!("is not a parameter of algorithm '{algorithm}'"),
+                format!(
+                    "is not a parameter of algorithm '{algorithm}' (its parameters: {})",
+                    allowed.join(", ")
+                ),
             );
         }
+    }
+    let mut num = |name: &str, v: Option<f64>, default: f64, min: f64, max: f64| {
+        p.number(&format!("/solver/{name}"), v.unwrap_or(default), min, max)
     };
     let settings = match algorithm {
         "bas" => {
-            reject(p, "damping", s.damping.is_some());
-            reject(p, "iterations", s.iterations.is_some());
             let c1 = p.positive("/solver/c1", s.c1.unwrap_or(BAS_C1), 1e3);
             let c2 = p.positive("/solver/c2", s.c2.unwrap_or(BAS_C2), 1e3);
             let n = p.count(
@@ -444,9 +540,6 @@ fn validate_solver(
             }))
         }
         "dls" => {
-            reject(p, "c1", s.c1.is_some());
-            reject(p, "c2", s.c2.is_some());
-            reject(p, "explorations", s.explorations.is_some());
             let damping = p.positive("/solver/damping", s.damping.unwrap_or(DLS_DAMPING_M), 10.0);
             let it = p.count(
                 "/solver/iterations",
@@ -460,18 +553,104 @@ fn validate_solver(
                 tolerance: band? * 0.01,
             }))
         }
-        other => {
-            p.push(
-                "/solver/algorithm",
-                format!("unknown algorithm '{other}'; known: bas, dls"),
+        _ => {
+            let method = match algorithm {
+                "ga" => {
+                    let crossover_rate =
+                        num("crossover_rate", s.crossover_rate, GA_CROSSOVER, 0.0, 1.0);
+                    let mutation_rate =
+                        num("mutation_rate", s.mutation_rate, GA_MUTATION_RATE, 0.0, 1.0);
+                    let mutation_scale = num(
+                        "mutation_scale",
+                        s.mutation_scale,
+                        GA_MUTATION_SCALE,
+                        f64::MIN_POSITIVE,
+                        1.0,
+                    );
+                    Some(PopulationMethod::Ga(GaParams {
+                        crossover_rate: crossover_rate?,
+                        mutation_rate: mutation_rate?,
+                        mutation_scale: mutation_scale?,
+                        elite: 0,
+                    }))
+                }
+                "pso" => {
+                    let inertia = num("inertia", s.inertia, PSO_INERTIA, 0.0, 2.0);
+                    let cognitive = num("cognitive", s.cognitive, PSO_PULL, 0.0, 4.0);
+                    let social = num("social", s.social, PSO_PULL, 0.0, 4.0);
+                    let max_velocity = num(
+                        "max_velocity",
+                        s.max_velocity,
+                        PSO_MAX_VELOCITY,
+                        f64::MIN_POSITIVE,
+                        1.0,
+                    );
+                    Some(PopulationMethod::Pso(PsoParams {
+                        inertia: inertia?,
+                        cognitive: cognitive?,
+                        social: social?,
+                        max_velocity: max_velocity?,
+                    }))
+                }
+                "firefly" => {
+                    let alpha = num("alpha", s.alpha, FIREFLY_ALPHA, 0.0, 1.0);
+                    let beta0 = num("beta0", s.beta0, FIREFLY_BETA0, 0.0, 2.0);
+                    let gamma = num("gamma", s.gamma, FIREFLY_GAMMA, 0.0, 1e3);
+                    Some(PopulationMethod::Firefly(FireflyParams {
+                        alpha: alpha?,
+                        beta0: beta0?,
+                        gamma: gamma?,
+                    }))
+                }
+                _ => {
+                    let contraction = num(
+                        "contraction",
+                        s.contraction,
+                        QPSO_CONTRACTION,
+                        f64::MIN_POSITIVE,
+                        2.0,
+                    );
+                    Some(PopulationMethod::Qpso(QpsoParams {
+                        contraction: contraction?,
+                    }))
+                }
+            };
+            let size = p.count(
+                "/solver/population",
+                s.population.unwrap_or(POPULATION),
+                2,
+                MAX_POPULATION,
             );
-            None
+            let iterations = p.count(
+                "/solver/iterations",
+                s.iterations.unwrap_or(POPULATION_ITERATIONS),
+                1,
+                limits.max_iterations,
+            );
+            let elite = match (method, size) {
+                (Some(PopulationMethod::Ga(_)), Some(n)) => {
+                    p.count("/solver/elite", s.elite.unwrap_or(GA_ELITE), 0, n - 1)
+                }
+                _ => Some(0),
+            };
+            let mut method = method?;
+            if let PopulationMethod::Ga(g) = &mut method {
+                g.elite = elite? as u32;
+            }
+            Some(SolverSettings::Population(
+                PopulationParams {
+                    size: size? as u32,
+                    iterations: iterations? as u32,
+                },
+                method,
+            ))
         }
     };
     Some((
         AcceptRule {
             error_band: band?,
             max_rounds: rounds? as u32,
+            budget: None,
         },
         settings?,
     ))

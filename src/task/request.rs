@@ -177,9 +177,12 @@ pub struct WorkspaceRequest {
 #[serde(deny_unknown_fields)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct SolverRequest {
-    /// `bas` (default) or `dls`.
+    /// `bas` (default), `dls`, `ga`, `pso`, `firefly` or `qpso`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(value_type = String, pattern = "^(bas|dls)$"))]
+    #[cfg_attr(
+        feature = "server",
+        schema(value_type = String, pattern = "^(bas|dls|ga|pso|firefly|qpso)$")
+    )]
     pub algorithm: Option<String>,
     /// Seed of the ChaCha8 generator; random (and echoed) when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -212,10 +215,88 @@ pub struct SolverRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 10.0))]
     pub damping: Option<f64>,
-    /// DLS: Gauss–Newton iterations per round.
+    /// DLS: Gauss–Newton iterations per round; GA, PSO, firefly, QPSO: generations per round.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "server", schema(minimum = 1, maximum = 1000))]
     pub iterations: Option<u64>,
+    /// GA, PSO, firefly, QPSO: candidates per generation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 2, maximum = 1000))]
+    pub population: Option<u64>,
+    /// GA: probability that a child blends its parents.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1.0))]
+    pub crossover_rate: Option<f64>,
+    /// GA: probability that a gene mutates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1.0))]
+    pub mutation_rate: Option<f64>,
+    /// GA: mutation standard deviation (box widths).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1.0))]
+    pub mutation_scale: Option<f64>,
+    /// GA: candidates carried unchanged into the next generation (less than `population`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0, maximum = 999))]
+    pub elite: Option<u64>,
+    /// PSO: inertia weight.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 2.0))]
+    pub inertia: Option<f64>,
+    /// PSO: pull towards the particle's best.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 4.0))]
+    pub cognitive: Option<f64>,
+    /// PSO: pull towards the swarm's best.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 4.0))]
+    pub social: Option<f64>,
+    /// PSO: largest velocity component (box widths per generation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1.0))]
+    pub max_velocity: Option<f64>,
+    /// Firefly: randomisation α (box widths).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1.0))]
+    pub alpha: Option<f64>,
+    /// Firefly: attractiveness β₀ at distance 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 2.0))]
+    pub beta0: Option<f64>,
+    /// Firefly: light absorption γ (per squared box width).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1000.0))]
+    pub gamma: Option<f64>,
+    /// QPSO: contraction–expansion coefficient β.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 2.0))]
+    pub contraction: Option<f64>,
+}
+
+impl SolverRequest {
+    /// Every algorithm-specific parameter by name, and whether the request gives it.
+    pub fn specific_parameters(&self) -> [(&'static str, bool); 18] {
+        [
+            ("c1", self.c1.is_some()),
+            ("c2", self.c2.is_some()),
+            ("explorations", self.explorations.is_some()),
+            ("damping", self.damping.is_some()),
+            ("iterations", self.iterations.is_some()),
+            ("population", self.population.is_some()),
+            ("crossover_rate", self.crossover_rate.is_some()),
+            ("mutation_rate", self.mutation_rate.is_some()),
+            ("mutation_scale", self.mutation_scale.is_some()),
+            ("elite", self.elite.is_some()),
+            ("inertia", self.inertia.is_some()),
+            ("cognitive", self.cognitive.is_some()),
+            ("social", self.social.is_some()),
+            ("max_velocity", self.max_velocity.is_some()),
+            ("alpha", self.alpha.is_some()),
+            ("beta0", self.beta0.is_some()),
+            ("gamma", self.gamma.is_some()),
+            ("contraction", self.contraction.is_some()),
+        ]
+    }
 }
 
 impl PlanRequest {
