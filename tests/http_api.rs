@@ -56,6 +56,39 @@ fn invalid(server: &Server, body: &Value, pointer: &str, words: &str) {
     );
 }
 
+/// Sends a 2 MiB POST (with Content-Length, or chunked) on a raw connection, ignoring
+/// write errors once the server stops reading, and returns the head of the answer.
+fn oversize_post(server: &Server, chunked: bool) -> String {
+    let mut raw = TcpStream::connect(server.addr).expect("connect");
+    let size = 2 << 20;
+    let framing = if chunked {
+        "Transfer-Encoding: chunked".to_owned()
+    } else {
+        format!("Content-Length: {size}")
+    };
+    write!(
+        raw,
+        "POST /v1/plans HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n{framing}\r\n\r\n"
+    )
+    .expect("write head");
+    let block = "x".repeat(64 << 10);
+    for _ in 0..size / block.len() {
+        let sent = if chunked {
+            write!(raw, "{:x}\r\n{block}\r\n", block.len())
+        } else {
+            raw.write_all(block.as_bytes())
+        };
+        if sent.is_err() {
+            break;
+        }
+    }
+    raw.set_read_timeout(Some(Duration::from_secs(10)))
+        .expect("timeout");
+    let mut head = [0u8; 256];
+    let n = raw.read(&mut head).expect("read the answer");
+    String::from_utf8_lossy(&head[..n]).into_owned()
+}
+
 /// Opens a raw connection and sends a POST of `body` without reading the answer.
 fn raw_post(server: &Server, body: &Value) -> TcpStream {
     let text = body.to_string();
@@ -340,34 +373,17 @@ fn every_error_class_is_a_problem() {
     let p = problem(post(&server, &many), StatusCode::UNPROCESSABLE_ENTITY);
     assert!(p["errors"].as_array().expect("errors").len() >= 2, "{p}");
 
-    // 413: declared and chunked.
-    let big = format!("{{\"pad\": \"{}\"}}", "x".repeat(2 << 20));
-    let resp = c
-        .post(server.url("/v1/plans"))
-        .header("content-type", "application/json")
-        .body(big.clone())
-        .send()
-        .expect("POST big");
-    problem(resp, StatusCode::PAYLOAD_TOO_LARGE);
-    // Chunked, with no declared length: the server stops reading at the limit.
-    let mut raw = TcpStream::connect(server.addr).expect("connect");
-    raw.write_all(
-        b"POST /v1/plans HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n",
-    )
-    .expect("write head");
-    let chunk = format!("{:x}\r\n{}\r\n", 64 << 10, "x".repeat(64 << 10));
-    for _ in 0..32 {
-        if raw.write_all(chunk.as_bytes()).is_err() {
-            break;
-        }
+    // 413, declared and chunked. The server answers as soon as it knows and closes, so the
+    // client writes what it can and then reads the answer (a client library would see a
+    // broken pipe first, depending on timing).
+    for chunked in [false, true] {
+        let head = oversize_post(&server, chunked);
+        assert!(
+            head.starts_with("HTTP/1.1 413"),
+            "chunked={chunked}: {head}"
+        );
+        assert!(head.contains("application/problem+json"), "{head}");
     }
-    raw.set_read_timeout(Some(Duration::from_secs(10)))
-        .expect("timeout");
-    let mut head = [0u8; 256];
-    let n = raw.read(&mut head).expect("read the answer");
-    let head = String::from_utf8_lossy(&head[..n]);
-    assert!(head.starts_with("HTTP/1.1 413"), "{head}");
-    assert!(head.contains("application/problem+json"), "{head}");
 
     let resp = c.get(server.url("/v1/nothing")).send().expect("GET");
     problem(resp, StatusCode::NOT_FOUND);
@@ -579,4 +595,18 @@ fn garbage_and_slow_clients_do_not_stop_the_server() {
         .send()
         .expect("healthz");
     assert_eq!(health.status(), StatusCode::OK);
+}
+
+#[test]
+fn every_algorithm_is_selectable_over_http() {
+    let server = Server::start(config());
+    for algorithm in ["bas", "dls", "ga", "pso", "firefly", "qpso"] {
+        let mut req = paper_case2();
+        req["solver"] = json!({ "algorithm": algorithm, "seed": 2, "error_band": 1e-3 });
+        let resp = post(&server, &req);
+        assert_eq!(resp.status(), StatusCode::CREATED, "{algorithm}");
+        let plan: Value = resp.json().expect("JSON");
+        assert_eq!(plan["algorithm"], algorithm);
+        assert_eq!(plan["summary"]["velocity_violations"], 0);
+    }
 }

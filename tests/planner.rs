@@ -411,12 +411,13 @@ proptest! {
         omega in 0.0..10.0f64,
         q in proptest::array::uniform7(-1.5..1.5f64),
         seed in any::<u64>(),
-        dls in any::<bool>(),
+        algorithm in 0..6usize,
     ) {
         let mut req = numbers_request(h, w_frac * h, omega, q, 1e-4);
         req["solver"]["seed"] = json!(seed);
-        if dls {
-            req["solver"] = json!({ "algorithm": "dls", "max_rounds": 5 });
+        if algorithm > 0 {
+            let name = ["bas", "dls", "ga", "pso", "firefly", "qpso"][algorithm];
+            req["solver"] = json!({ "algorithm": name, "max_rounds": 5, "seed": seed });
         }
         let traj = run(&req);
         assert_within_limits(&req, &traj);
