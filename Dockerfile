@@ -4,9 +4,10 @@
 #   docker build -t basplan .
 #   docker run --rm -p 8080:8080 basplan
 
-FROM rust:1.88-bookworm AS build
+FROM rust:1.89-bookworm AS build
 WORKDIR /src
-# Dependencies first, so that a source change does not refetch them.
+# Everything the manifest names (the bench targets too) and the files the binary embeds
+# (robots/, assets/swagger-ui/).
 COPY Cargo.toml Cargo.lock ./
 COPY src ./src
 COPY robots ./robots
