@@ -9,7 +9,7 @@
 use crate::solve::Budget;
 use crate::task::SolverRequest;
 use crate::{Limits, PlanRequest, RobotLibrary, Task, Trajectory, ValidationError};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -20,27 +20,53 @@ pub const ALL_ALGORITHMS: [&str; 6] = ["bas", "dls", "ga", "pso", "firefly", "qp
 /// Round cap in budget mode: high enough that only the budget stops a sample.
 const BUDGET_MAX_ROUNDS: u32 = 1_000_000;
 
-/// What to run.
-#[derive(Debug, Clone, Serialize)]
+/// What to run. Over HTTP this is the body of `POST /v1/comparisons` next to the plan
+/// request; absent fields take the defaults below.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct CompareOptions {
     /// Runs per algorithm and setting.
+    #[cfg_attr(feature = "server", schema(minimum = 1, maximum = 100))]
     pub runs: u32,
     /// Seeds are `first_seed .. first_seed + runs`.
     pub first_seed: u64,
-    /// Algorithms, by request name.
+    /// Algorithms, by request name (at most the six).
     pub algorithms: Vec<String>,
-    /// Equal-evaluation budget per sample (Table 1); `None` skips it.
+    /// Equal-evaluation budget per sample (Table 1); `null` skips it.
+    #[cfg_attr(feature = "server", schema(minimum = 1, maximum = 100000))]
     pub evaluations_per_sample: Option<u64>,
-    /// Equal-time budget per sample, µs (Table 1); `None` skips it.
+    /// Equal-time budget per sample, µs (Table 1); `null` skips it.
+    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1e6))]
     pub microseconds_per_sample: Option<f64>,
     /// Error bands of the equal-precision experiment (Table 2), m; empty skips it.
     pub bands: Vec<f64>,
-    /// BAS parameter sweeps (Figs. 4–6): parameter name and values; empty skips them.
-    pub sweeps: Vec<(String, Vec<f64>)>,
+    /// BAS parameter sweeps (Figs. 4–6); empty skips them.
+    pub sweeps: Vec<Sweep>,
 }
+
+/// One BAS parameter swept over values.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct Sweep {
+    /// `explorations`, `c1` or `c2`.
+    pub parameter: String,
+    /// Values (at most 10), each validated as the solver parameter would be.
+    pub values: Vec<f64>,
+}
+
+/// Most runs per row.
+const MAX_RUNS: u32 = 100;
+/// Most bands, sweeps, or values per sweep.
+const MAX_LIST: usize = 10;
 
 impl Default for CompareOptions {
     fn default() -> Self {
+        let sweep = |p: &str, v: [f64; 3]| Sweep {
+            parameter: p.to_owned(),
+            values: v.to_vec(),
+        };
         Self {
             runs: 25,
             first_seed: 1,
@@ -49,16 +75,114 @@ impl Default for CompareOptions {
             microseconds_per_sample: Some(50.0),
             bands: vec![1e-3],
             sweeps: vec![
-                ("explorations".into(), vec![1.0, 5.0, 50.0]),
-                ("c1".into(), vec![0.5, 5.0, 25.0]),
-                ("c2".into(), vec![0.5, 5.0, 25.0]),
+                sweep("explorations", [1.0, 5.0, 50.0]),
+                sweep("c1", [0.5, 5.0, 25.0]),
+                sweep("c2", [0.5, 5.0, 25.0]),
             ],
+        }
+    }
+}
+
+impl CompareOptions {
+    /// Checks the options' own bounds (pointers relative to the options); the algorithms,
+    /// bands and sweep values are checked again as solver settings when the runs are set up.
+    pub fn validate(&self) -> Result<(), ValidationError> {
+        let mut errors = Vec::new();
+        let mut push =
+            |pointer: String, message: String| errors.push(crate::FieldError { pointer, message });
+        if !(1..=MAX_RUNS).contains(&self.runs) {
+            push(
+                "/runs".into(),
+                format!("must be within [1, {MAX_RUNS}] (got {})", self.runs),
+            );
+        }
+        if self.first_seed.checked_add(u64::from(self.runs)).is_none() {
+            push(
+                "/first_seed".into(),
+                "first_seed + runs must fit in 64 bits".into(),
+            );
+        }
+        for (i, a) in self.algorithms.iter().enumerate() {
+            if !ALL_ALGORITHMS.contains(&a.as_str()) {
+                push(
+                    format!("/algorithms/{i}"),
+                    format!(
+                        "unknown algorithm '{a}'; known: {}",
+                        ALL_ALGORITHMS.join(", ")
+                    ),
+                );
+            } else if self.algorithms[..i].contains(a) {
+                push(format!("/algorithms/{i}"), format!("'{a}' is listed twice"));
+            }
+        }
+        if let Some(n) = self.evaluations_per_sample
+            && !(1..=100_000).contains(&n)
+        {
+            push(
+                "/evaluations_per_sample".into(),
+                format!("must be within [1, 100000] (got {n})"),
+            );
+        }
+        if let Some(us) = self.microseconds_per_sample
+            && !(us.is_finite() && us > 0.0 && us <= 1e6)
+        {
+            push(
+                "/microseconds_per_sample".into(),
+                format!("must be > 0 and <= 1000000 (got {us})"),
+            );
+        }
+        if self.bands.len() > MAX_LIST {
+            push("/bands".into(), format!("at most {MAX_LIST} bands"));
+        }
+        for (i, b) in self.bands.iter().enumerate() {
+            if !(b.is_finite() && *b > 0.0 && *b <= 1.0) {
+                push(
+                    format!("/bands/{i}"),
+                    format!("must be > 0 and <= 1 (got {b})"),
+                );
+            }
+        }
+        if self.sweeps.len() > MAX_LIST {
+            push("/sweeps".into(), format!("at most {MAX_LIST} sweeps"));
+        }
+        for (i, sw) in self.sweeps.iter().enumerate() {
+            if !["explorations", "c1", "c2"].contains(&sw.parameter.as_str()) {
+                push(
+                    format!("/sweeps/{i}/parameter"),
+                    format!(
+                        "unknown sweep parameter '{}'; known: explorations, c1, c2",
+                        sw.parameter
+                    ),
+                );
+            }
+            if sw.parameter == "explorations" {
+                for (j, v) in sw.values.iter().enumerate() {
+                    if v.fract() != 0.0 || !v.is_finite() {
+                        push(
+                            format!("/sweeps/{i}/values/{j}"),
+                            format!("explorations must be a whole number (got {v})"),
+                        );
+                    }
+                }
+            }
+            if sw.values.is_empty() || sw.values.len() > MAX_LIST {
+                push(
+                    format!("/sweeps/{i}/values"),
+                    format!("must hold 1 to {MAX_LIST} values (got {})", sw.values.len()),
+                );
+            }
+        }
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(ValidationError { errors })
         }
     }
 }
 
 /// One plan of one experiment.
 #[derive(Debug, Clone, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct Run {
     /// `budget-evaluations`, `budget-time`, `precision` or `sweep`.
     pub experiment: String,
@@ -88,6 +212,7 @@ pub struct Run {
 
 /// Mean and standard deviation (population) of a quantity over runs.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct Stat {
     /// Mean.
     pub mean: f64,
@@ -116,6 +241,7 @@ impl Stat {
 
 /// One table row: an algorithm (and setting) over its runs.
 #[derive(Debug, Clone, Serialize, PartialEq)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct Row {
     /// Experiment of the runs.
     pub experiment: String,
@@ -145,6 +271,7 @@ pub struct Row {
 
 /// Everything a comparison produced.
 #[derive(Debug, Clone, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct Report {
     /// Robot id.
     pub robot: String,
@@ -193,15 +320,7 @@ pub fn compare(
     options: &CompareOptions,
     cancel: &AtomicBool,
 ) -> Result<Report, CompareError> {
-    for (param, _) in &options.sweeps {
-        if !["explorations", "c1", "c2"].contains(&param.as_str()) {
-            return Err(ValidationError::one(
-                "/sweeps",
-                format!("unknown sweep parameter '{param}'; known: explorations, c1, c2"),
-            )
-            .into());
-        }
-    }
+    options.validate()?;
     let seeds: Vec<u64> = (0..u64::from(options.runs))
         .map(|i| options.first_seed + i)
         .collect();
@@ -255,8 +374,9 @@ pub fn compare(
             each("precision", algorithm, format!("band={band}"), &t)?;
         }
     }
-    for (param, values) in &options.sweeps {
-        for &v in values {
+    for (i, sweep) in options.sweeps.iter().enumerate() {
+        let param = &sweep.parameter;
+        for (j, &v) in sweep.values.iter().enumerate() {
             let t = with_solver(request, library, limits, "bas", None, |s| {
                 match param.as_str() {
                     "explorations" => s.explorations = Some(v as u64),
@@ -264,6 +384,11 @@ pub fn compare(
                     "c2" => s.c2 = Some(v),
                     _ => {}
                 }
+            })
+            .map_err(|e| {
+                // Name the sweep value, not the solver field it became.
+                let why: Vec<String> = e.errors.into_iter().map(|f| f.message).collect();
+                ValidationError::one(format!("/sweeps/{i}/values/{j}"), why.join("; "))
             })?;
             each("sweep", "bas", format!("{param}={v}"), &t)?;
         }

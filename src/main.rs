@@ -109,7 +109,10 @@ impl CompareArgs {
                                 .map_err(|e| format!("--sweep '{s}': {e}"))
                         })
                         .collect::<Result<Vec<_>, _>>()?;
-                    Ok((name.to_owned(), values))
+                    Ok(basplan::compare::Sweep {
+                        parameter: name.to_owned(),
+                        values,
+                    })
                 })
                 .collect::<Result<Vec<_>, String>>()?
         };

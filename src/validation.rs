@@ -33,6 +33,17 @@ impl ValidationError {
     }
 }
 
+impl ValidationError {
+    /// The same errors with `prefix` put before every pointer, for a request nested in a
+    /// larger body (e.g. `/request`).
+    pub fn prefixed(mut self, prefix: &str) -> Self {
+        for e in &mut self.errors {
+            e.pointer.insert_str(0, prefix);
+        }
+        self
+    }
+}
+
 impl fmt::Display for ValidationError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         for (i, e) in self.errors.iter().enumerate() {
@@ -63,9 +74,7 @@ impl Problems {
 
     /// Merges the errors of a sub-check whose pointers are relative to `prefix`.
     pub(crate) fn absorb(&mut self, prefix: &str, other: ValidationError) {
-        for e in other.errors {
-            self.push(format!("{prefix}{}", e.pointer), e.message);
-        }
+        self.errors.extend(other.prefixed(prefix).errors);
     }
 
     /// A finite number in `[min, max]`; `None` (with an error recorded) otherwise.

@@ -3,7 +3,7 @@
 
 mod common;
 
-use basplan::compare::{CompareOptions, compare};
+use basplan::compare::{CompareOptions, Sweep, compare};
 use basplan::solve::Objective;
 use basplan::{Limits, PlanRequest};
 use common::{assert_within_limits, example, library, run, task, with_solver};
@@ -175,7 +175,10 @@ fn the_report_is_computed_from_the_runs_it_lists() {
         evaluations_per_sample: Some(100),
         microseconds_per_sample: None,
         bands: vec![1e-3],
-        sweeps: vec![("explorations".into(), vec![1.0, 5.0])],
+        sweeps: vec![Sweep {
+            parameter: "explorations".into(),
+            values: vec![1.0, 5.0],
+        }],
     };
     let report = compare(
         &req,

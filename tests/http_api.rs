@@ -610,3 +610,72 @@ fn every_algorithm_is_selectable_over_http() {
         assert_eq!(plan["summary"]["velocity_violations"], 0);
     }
 }
+
+#[test]
+fn comparisons_run_on_a_worker_and_name_bad_fields() {
+    let server = Server::start(config());
+    let body = json!({
+        "request": paper_case2(),
+        "options": {
+            "runs": 2,
+            "algorithms": ["bas", "pso"],
+            "evaluations_per_sample": 100,
+            "microseconds_per_sample": null,
+            "bands": [0.001],
+            "sweeps": [{ "parameter": "c2", "values": [0.5, 1.0] }]
+        }
+    });
+    let resp = client()
+        .post(server.url("/v1/comparisons"))
+        .json(&body)
+        .send()
+        .expect("POST");
+    assert_eq!(resp.status(), StatusCode::OK);
+    let report: Value = resp.json().expect("report");
+    assert_eq!(report["seeds"], json!([1, 2]));
+    let rows = report["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 2 * 2 + 2);
+    assert!(rows.iter().all(|r| r["velocity_violations"] == 0));
+    assert_eq!(report["runs"].as_array().map(Vec::len), Some(12));
+
+    let bad = |body: Value, pointer: &str| {
+        let resp = client()
+            .post(server.url("/v1/comparisons"))
+            .json(&body)
+            .send()
+            .expect("POST");
+        let p = problem(resp, StatusCode::UNPROCESSABLE_ENTITY);
+        assert!(
+            p["errors"]
+                .as_array()
+                .expect("errors")
+                .iter()
+                .any(|e| e["pointer"] == pointer),
+            "expected {pointer}: {p}"
+        );
+    };
+    bad(
+        json!({ "request": paper_case2(), "options": { "runs": 0 } }),
+        "/options/runs",
+    );
+    bad(
+        json!({ "request": paper_case2(), "options": { "algorithms": ["sa"] } }),
+        "/options/algorithms/0",
+    );
+    bad(
+        json!({ "request": paper_case2(), "options": { "bands": [2.0] } }),
+        "/options/bands/0",
+    );
+    bad(
+        json!({ "request": paper_case2(), "options": { "runs": "many" } }),
+        "/options/runs",
+    );
+    bad(
+        json!({ "request": paper_case2(), "options": { "runs": 1, "sweeps": [{ "parameter": "c1", "values": [1.0, -1.0] }] } }),
+        "/options/sweeps/0/values/1",
+    );
+    let mut wrong = paper_case2();
+    wrong["duration"] = json!(-1);
+    bad(json!({ "request": wrong }), "/request/duration");
+    bad(json!({ "request": paper_case2(), "extra": 1 }), "/extra");
+}

@@ -5,14 +5,26 @@
 
 use super::AppState;
 use super::problem::Problem;
-use crate::PlanRequest;
+use crate::{PlanRequest, ValidationError};
 use axum::extract::{FromRequest, Request};
 use axum::http::{StatusCode, header};
 
-/// A plan request body, parsed but not yet validated against the robot library.
-pub struct PlanBody(pub PlanRequest);
+/// A body type built from parsed JSON, naming the bad field by JSON pointer.
+pub trait FromJsonValue: Sized {
+    /// Builds the value, or says which field has the wrong shape.
+    fn from_json_value(value: &serde_json::Value) -> Result<Self, ValidationError>;
+}
 
-impl FromRequest<AppState> for PlanBody {
+impl FromJsonValue for PlanRequest {
+    fn from_json_value(value: &serde_json::Value) -> Result<Self, ValidationError> {
+        PlanRequest::from_value(value)
+    }
+}
+
+/// A JSON body of type `T`, parsed but not yet validated against the robot library.
+pub struct Body<T>(pub T);
+
+impl<T: FromJsonValue> FromRequest<AppState> for Body<T> {
     type Rejection = Problem;
 
     async fn from_request(req: Request, state: &AppState) -> Result<Self, Problem> {
@@ -61,8 +73,8 @@ impl FromRequest<AppState> for PlanBody {
             })?;
         let value: serde_json::Value = serde_json::from_slice(&bytes)
             .map_err(|e| Problem::malformed(format!("the body is not valid JSON: {e}")))?;
-        PlanRequest::from_value(&value)
-            .map(PlanBody)
+        T::from_json_value(&value)
+            .map(Body)
             .map_err(Problem::validation)
     }
 }

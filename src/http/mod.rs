@@ -131,6 +131,7 @@ fn routes(
     let v1 = OpenApiRouter::new()
         .routes(routes!(routes::plans::create_plan))
         .routes(routes!(routes::plans::get_plan))
+        .routes(routes!(routes::comparisons::create_comparison))
         .routes(routes!(routes::robots::list_robots))
         .routes(routes!(routes::robots::get_robot));
     OpenApiRouter::with_openapi(openapi::ApiDoc::openapi())

@@ -1,4 +1,4 @@
-//! Solves off the async runtime. A solve is CPU work of milliseconds to minutes; run on
+//! Solves (and comparisons) off the async runtime. A solve is CPU work of milliseconds to minutes; run on
 //! the runtime's threads it would stall every other connection. Each solve takes a
 //! permit (the worker count) or is refused at once with 503, so a burst never queues
 //! without bound; it then runs on the blocking pool while the handler awaits it.
@@ -73,6 +73,29 @@ impl SolvePool {
         task: Task,
         finish: impl FnOnce(Trajectory) -> R + Send + 'static,
     ) -> Result<R, SolveError> {
+        let metrics = self.metrics.clone();
+        self.run(move |flag| {
+            let started = Instant::now();
+            match crate::plan(&task, flag) {
+                Ok(traj) if !traj.is_finite() => Err(SolveError::Internal(
+                    "the plan holds a non-finite number".into(),
+                )),
+                Ok(traj) => {
+                    metrics.record_solve(started.elapsed());
+                    Ok(finish(traj))
+                }
+                Err(PlanError::Cancelled) => Err(SolveError::Cancelled),
+            }
+        })
+        .await
+    }
+
+    /// Runs any cancellable CPU job on a worker, or refuses at once when all are busy.
+    /// The job must watch the flag: it is raised when nobody waits for the result.
+    pub async fn run<R: Send + 'static>(
+        &self,
+        job: impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static,
+    ) -> Result<R, SolveError> {
         let Ok(permit) = self.permits.clone().try_acquire_owned() else {
             self.metrics.solve_rejected();
             return Err(SolveError::Busy {
@@ -87,22 +110,12 @@ impl SolvePool {
             let _permit = permit;
             let _span = span.enter();
             metrics.solves_running_add(1);
-            let started = Instant::now();
-            let result = crate::plan(&task, &flag);
+            let result = job(&flag);
             metrics.solves_running_add(-1);
-            match result {
-                Ok(traj) if !traj.is_finite() => Err(SolveError::Internal(
-                    "the plan holds a non-finite number".into(),
-                )),
-                Ok(traj) => {
-                    metrics.record_solve(started.elapsed());
-                    Ok(finish(traj))
-                }
-                Err(PlanError::Cancelled) => {
-                    metrics.solve_cancelled();
-                    Err(SolveError::Cancelled)
-                }
+            if matches!(result, Err(SolveError::Cancelled)) {
+                metrics.solve_cancelled();
             }
+            result
         });
         let outcome = tokio::time::timeout(self.timeout, handle).await;
         drop(guard);

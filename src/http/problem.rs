@@ -2,6 +2,7 @@
 //! answers, axum's own rejections included, goes through [`Problem`], so a client needs
 //! one parser for all of them.
 
+use super::pool::SolveError;
 use crate::{FieldError, ValidationError};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
@@ -139,4 +140,35 @@ pub async fn wrong_method(method: axum::http::Method, uri: axum::http::Uri) -> P
             uri.path()
         ),
     )
+}
+
+/// The problem for a solve that produced no result.
+impl From<SolveError> for Problem {
+    fn from(e: SolveError) -> Self {
+        match e {
+            SolveError::Busy { workers } => Problem::unavailable(
+                "busy",
+                "All solve workers are busy",
+                format!("all {workers} solve workers are busy (--workers); retry shortly"),
+                1,
+            ),
+            SolveError::TimedOut(limit) => Problem::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "solve-timeout",
+                "Solve timed out",
+                format!(
+                    "the solve was stopped after {} s (--solve-timeout-s); shorten the path, \
+                 lower solver.max_rounds or widen solver.error_band",
+                    limit.as_secs_f64()
+                ),
+            ),
+            SolveError::Cancelled => Problem::unavailable(
+                "shutting-down",
+                "Shutting down",
+                "the server is shutting down",
+                5,
+            ),
+            SolveError::Internal(msg) => Problem::internal(msg),
+        }
+    }
 }

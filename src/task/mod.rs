@@ -9,6 +9,7 @@ mod velocity;
 mod workspace;
 
 pub use path::Path;
+pub(crate) use request::json_pointer;
 pub use request::{
     CircleRequest, LineRequest, PathRequest, PlanRequest, PolylineRequest, RobotRef,
     SamplesRequest, SolverRequest, VelocityLimitRequest, WorkspaceRequest,

@@ -357,7 +357,7 @@ fn path_variant_error(path: &serde_json::Value) -> Option<crate::ValidationError
 }
 
 /// Converts serde_path_to_error's path (`solver.c1`, `path.center[2]`) to a JSON pointer.
-fn json_pointer(path: &serde_path_to_error::Path) -> String {
+pub(crate) fn json_pointer(path: &serde_path_to_error::Path) -> String {
     use serde_path_to_error::Segment;
     let mut out = String::new();
     for seg in path.iter() {

@@ -1,5 +1,6 @@
 //! Handlers, one module per resource; each only translates between HTTP and the library.
 
+pub mod comparisons;
 pub mod docs;
 pub mod ops;
 pub mod plans;

@@ -1,10 +1,9 @@
 //! `POST /v1/plans` and `GET /v1/plans/{id}`: translate between HTTP and the planner.
 
 use crate::http::AppState;
-use crate::http::extract::PlanBody;
+use crate::http::extract::Body;
 use crate::http::negotiate::Format;
 use crate::http::openapi::{PlanDoc, PlanErrors, ReadPlanErrors};
-use crate::http::pool::SolveError;
 use crate::http::problem::Problem;
 use crate::task::PlanRequest;
 use crate::trajectory::Trajectory;
@@ -36,7 +35,7 @@ use std::sync::Arc;
 pub async fn create_plan(
     State(st): State<AppState>,
     format: Format,
-    PlanBody(request): PlanBody,
+    Body(request): Body<PlanRequest>,
 ) -> Result<Response, Problem> {
     let task = request.validate(&st.library, &st.config.limits)?;
     let store = st.store.clone();
@@ -55,7 +54,7 @@ pub async fn create_plan(
             (render(&traj, id.clone(), format), id)
         })
         .await
-        .map_err(solve_problem)?;
+        ?;
     let mut resp = rendered?;
     if let Some(id) = id {
         *resp.status_mut() = StatusCode::CREATED;
@@ -102,7 +101,7 @@ pub async fn get_plan(
 
 /// The response body: the trajectory with its id first.
 #[derive(Serialize)]
-struct Body<'a> {
+struct Answer<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     id: Option<String>,
     #[serde(flatten)]
@@ -112,7 +111,7 @@ struct Body<'a> {
 /// The plan as a response body in `format`. CPU work: callers run it off the runtime.
 fn render(traj: &Trajectory, id: Option<String>, format: Format) -> Result<Response, Problem> {
     let bytes = match format {
-        Format::Json => serde_json::to_vec(&Body { id, plan: traj }).map_err(|e| e.to_string()),
+        Format::Json => serde_json::to_vec(&Answer { id, plan: traj }).map_err(|e| e.to_string()),
         Format::Csv => {
             let mut out = Vec::with_capacity(traj.len() * 24 * (traj.dof() + 5));
             traj.write_csv(&mut out)
@@ -122,33 +121,4 @@ fn render(traj: &Trajectory, id: Option<String>, format: Format) -> Result<Respo
     }
     .map_err(Problem::internal)?;
     Ok(([(header::CONTENT_TYPE, format.content_type())], bytes).into_response())
-}
-
-/// The problem for a solve that produced no trajectory.
-fn solve_problem(e: SolveError) -> Problem {
-    match e {
-        SolveError::Busy { workers } => Problem::unavailable(
-            "busy",
-            "All solve workers are busy",
-            format!("all {workers} solve workers are busy (--workers); retry shortly"),
-            1,
-        ),
-        SolveError::TimedOut(limit) => Problem::new(
-            StatusCode::SERVICE_UNAVAILABLE,
-            "solve-timeout",
-            "Solve timed out",
-            format!(
-                "the solve was stopped after {} s (--solve-timeout-s); shorten the path, \
-                 lower solver.max_rounds or widen solver.error_band",
-                limit.as_secs_f64()
-            ),
-        ),
-        SolveError::Cancelled => Problem::unavailable(
-            "shutting-down",
-            "Shutting down",
-            "the server is shutting down",
-            5,
-        ),
-        SolveError::Internal(msg) => Problem::internal(msg),
-    }
 }
