@@ -39,8 +39,8 @@ impl std::fmt::Display for PlanError {
 
 impl std::error::Error for PlanError {}
 
-/// Plans the whole task. Checks `cancel` before every sample, so a caller can stop a long
-/// plan within one sample's work.
+/// Plans the whole task. Checks `cancel` before every sample and every solver round, so a
+/// caller can stop a long plan within one round's work.
 pub fn plan(task: &Task, cancel: &AtomicBool) -> Result<Trajectory, PlanError> {
     let started = Instant::now();
     let robot = &task.robot;
@@ -103,6 +103,10 @@ pub fn plan(task: &Task, cancel: &AtomicBool) -> Result<Trajectory, PlanError> {
         let mut accepted = false;
         let sample_started = Instant::now();
         for attempt in 0..task.accept.max_rounds {
+            // Also between rounds: one sample of a large population can take seconds.
+            if attempt > 0 && cancel.load(Ordering::Relaxed) {
+                return Err(PlanError::Cancelled);
+            }
             counters.rounds += 1;
             let f = solver.round(&mut objective, &current, fitness, &mut best, attempt);
             let improved = f < fitness;

@@ -131,6 +131,31 @@ fn cancellation_stops_a_long_plan_promptly() {
     );
 }
 
+/// One sample that would take minutes (a target out of reach, a large firefly swarm,
+/// the highest round cap) still stops soon after the flag is raised: the loop checks it every round.
+#[test]
+fn cancellation_is_seen_between_rounds_of_one_sample() {
+    let mut req = kuka();
+    // The target runs away faster than the arm can follow, so no round is ever accepted.
+    // One step only: without a check between rounds the plan would finish, not cancel.
+    req["duration"] = json!(0.2);
+    req["path"] = json!({ "type": "line", "from": [0.4, 0.3, 1.0], "to": [3.0, 0.3, 1.0] });
+    req["solver"] = json!({ "algorithm": "firefly", "population": 200, "iterations": 5, "max_rounds": 10000, "seed": 1 });
+    let task = task(&req);
+    let flag = Arc::new(AtomicBool::new(false));
+    let f2 = flag.clone();
+    let start = Instant::now();
+    let worker = std::thread::spawn(move || basplan::plan(&task, &f2));
+    std::thread::sleep(Duration::from_millis(100));
+    flag.store(true, Ordering::Relaxed);
+    let result = worker.join().expect("no panic");
+    assert_eq!(result.err(), Some(PlanError::Cancelled));
+    assert!(
+        start.elapsed() < Duration::from_secs(10),
+        "cancellation was not observed within the sample"
+    );
+}
+
 #[test]
 fn workspace_box_is_never_left() {
     // The box cuts the circle's top (y up to 0.4): samples there must stay inside and be
