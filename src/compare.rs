@@ -489,6 +489,14 @@ impl Report {
         }
     }
 
+    /// The rows of one experiment, in run order.
+    fn rows_of(&self, experiment: &str) -> Vec<&Row> {
+        self.rows
+            .iter()
+            .filter(|r| r.experiment == experiment)
+            .collect()
+    }
+
     /// The tables as Markdown.
     pub fn markdown(&self) -> String {
         let mut out = String::new();
@@ -510,11 +518,7 @@ impl Report {
             ),
             ("budget-time", "Equal budget: wall time (Table 1)"),
         ] {
-            let rows: Vec<&Row> = self
-                .rows
-                .iter()
-                .filter(|r| r.experiment == experiment)
-                .collect();
+            let rows = self.rows_of(experiment);
             if rows.is_empty() {
                 continue;
             }
@@ -539,11 +543,7 @@ impl Report {
             }
             out.push('\n');
         }
-        let rows: Vec<&Row> = self
-            .rows
-            .iter()
-            .filter(|r| r.experiment == "precision")
-            .collect();
+        let rows = self.rows_of("precision");
         if !rows.is_empty() {
             let _ = writeln!(
                 out,
@@ -565,11 +565,7 @@ impl Report {
             }
             out.push('\n');
         }
-        let rows: Vec<&Row> = self
-            .rows
-            .iter()
-            .filter(|r| r.experiment == "sweep")
-            .collect();
+        let rows = self.rows_of("sweep");
         if !rows.is_empty() {
             let _ = writeln!(
                 out,

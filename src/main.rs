@@ -51,16 +51,26 @@ enum Command {
     Compare(CompareArgs),
 }
 
+/// The server's defaults, which the flags show and fall back to.
+fn server_defaults() -> http::Config {
+    http::Config::default()
+}
+
+/// The comparison's defaults, which the flags show and fall back to.
+fn compare_defaults() -> basplan::compare::CompareOptions {
+    basplan::compare::CompareOptions::default()
+}
+
 /// Settings of `basplan compare`.
 #[derive(Args)]
 struct CompareArgs {
     /// The plan request (see examples/); `-` reads standard input.
     request: PathBuf,
     /// Runs per algorithm and setting.
-    #[arg(long, default_value_t = 25)]
+    #[arg(long, default_value_t = compare_defaults().runs)]
     runs: u32,
     /// Seeds are first-seed .. first-seed + runs.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = compare_defaults().first_seed)]
     first_seed: u64,
     /// Algorithms to compare.
     #[arg(
@@ -89,7 +99,7 @@ struct CompareArgs {
 
 impl CompareArgs {
     fn options(&self) -> Result<basplan::compare::CompareOptions, String> {
-        let defaults = basplan::compare::CompareOptions::default();
+        let defaults = compare_defaults();
         let sweeps = if self.sweeps.is_empty() {
             defaults.sweeps
         } else if self.sweeps.iter().any(|s| s == "none") {
@@ -167,28 +177,28 @@ struct ServeArgs {
     #[arg(long, env = "BASPLAN_LOG_FORMAT", value_enum, default_value_t = LogFormat::Plain)]
     log_format: LogFormat,
     /// Largest request body (bytes).
-    #[arg(long, env = "BASPLAN_MAX_BODY_BYTES", default_value_t = 1 << 20)]
+    #[arg(long, env = "BASPLAN_MAX_BODY_BYTES", default_value_t = server_defaults().max_body_bytes)]
     max_body_bytes: usize,
     /// Most samples in one plan.
-    #[arg(long, env = "BASPLAN_MAX_SAMPLES", default_value_t = 100_000)]
+    #[arg(long, env = "BASPLAN_MAX_SAMPLES", default_value_t = server_defaults().limits.max_samples)]
     max_samples: usize,
     /// Highest solver.max_rounds a request may ask for.
-    #[arg(long, env = "BASPLAN_MAX_ROUNDS", default_value_t = 10_000)]
+    #[arg(long, env = "BASPLAN_MAX_ROUNDS", default_value_t = server_defaults().limits.max_rounds)]
     max_rounds: u64,
     /// Most plans kept in the store (oldest evicted first).
-    #[arg(long, env = "BASPLAN_STORE_PLANS", default_value_t = 1_000)]
+    #[arg(long, env = "BASPLAN_STORE_PLANS", default_value_t = server_defaults().store.max_plans)]
     store_plans: usize,
     /// Most bytes of plans kept in the store (oldest evicted first).
-    #[arg(long, env = "BASPLAN_STORE_BYTES", default_value_t = 512 << 20)]
+    #[arg(long, env = "BASPLAN_STORE_BYTES", default_value_t = server_defaults().store.max_bytes)]
     store_bytes: usize,
     /// Longest solve (s) before it is stopped with a 503.
-    #[arg(long, env = "BASPLAN_SOLVE_TIMEOUT_S", default_value_t = 120.0)]
+    #[arg(long, env = "BASPLAN_SOLVE_TIMEOUT_S", default_value_t = server_defaults().solve_timeout.as_secs_f64())]
     solve_timeout_s: f64,
     /// Longest pause (s) while a client sends its body before a 408.
-    #[arg(long, env = "BASPLAN_BODY_TIMEOUT_S", default_value_t = 10.0)]
+    #[arg(long, env = "BASPLAN_BODY_TIMEOUT_S", default_value_t = server_defaults().body_timeout.as_secs_f64())]
     body_timeout_s: f64,
     /// Grace period (s) for open requests after SIGTERM or Ctrl-C.
-    #[arg(long, env = "BASPLAN_GRACE_S", default_value_t = 10.0)]
+    #[arg(long, env = "BASPLAN_GRACE_S", default_value_t = server_defaults().grace.as_secs_f64())]
     grace_s: f64,
 }
 
@@ -208,7 +218,7 @@ impl ServeArgs {
                 .filter(|d| !d.is_zero())
                 .ok_or_else(|| format!("--{name} must be a positive number of seconds (got {v})"))
         };
-        let defaults = http::Config::default();
+        let defaults = server_defaults();
         Ok(http::Config {
             bind: self.bind,
             workers: self.workers.map_or(defaults.workers, usize::from),

@@ -112,27 +112,34 @@ fn summary_is_computed_from_the_samples() {
     assert!(s.fk_evaluations > s.rounds && s.rounds >= 150);
 }
 
-#[test]
-fn cancellation_stops_a_long_plan_promptly() {
-    let mut req = kuka();
-    req["duration"] = json!(20000.0); // 100,001 samples: seconds of work
-    let task = task(&req);
+/// Plans `req` on another thread, raises the flag after `after`, and asserts the plan
+/// reports cancellation within `within`.
+fn assert_cancels(req: &Value, after: Duration, within: Duration) {
+    let task = task(req);
     let flag = Arc::new(AtomicBool::new(false));
     let f2 = flag.clone();
     let start = Instant::now();
     let worker = std::thread::spawn(move || basplan::plan(&task, &f2));
-    std::thread::sleep(Duration::from_millis(50));
+    std::thread::sleep(after);
     flag.store(true, Ordering::Relaxed);
     let result = worker.join().expect("no panic");
     assert_eq!(result.err(), Some(PlanError::Cancelled));
     assert!(
-        start.elapsed() < Duration::from_secs(30),
-        "cancellation was not observed"
+        start.elapsed() < within,
+        "cancellation was not observed in time"
     );
 }
 
+#[test]
+fn cancellation_stops_a_long_plan_promptly() {
+    let mut req = kuka();
+    req["duration"] = json!(20000.0); // 100,001 samples: seconds of work
+    assert_cancels(&req, Duration::from_millis(50), Duration::from_secs(30));
+}
+
 /// One sample that would take minutes (a target out of reach, a large firefly swarm,
-/// the highest round cap) still stops soon after the flag is raised: the loop checks it every round.
+/// the highest round cap) still stops soon after the flag is raised: the loop checks it
+/// every round.
 #[test]
 fn cancellation_is_seen_between_rounds_of_one_sample() {
     let mut req = kuka();
@@ -141,19 +148,7 @@ fn cancellation_is_seen_between_rounds_of_one_sample() {
     req["duration"] = json!(0.2);
     req["path"] = json!({ "type": "line", "from": [0.4, 0.3, 1.0], "to": [3.0, 0.3, 1.0] });
     req["solver"] = json!({ "algorithm": "firefly", "population": 200, "iterations": 5, "max_rounds": 10000, "seed": 1 });
-    let task = task(&req);
-    let flag = Arc::new(AtomicBool::new(false));
-    let f2 = flag.clone();
-    let start = Instant::now();
-    let worker = std::thread::spawn(move || basplan::plan(&task, &f2));
-    std::thread::sleep(Duration::from_millis(100));
-    flag.store(true, Ordering::Relaxed);
-    let result = worker.join().expect("no panic");
-    assert_eq!(result.err(), Some(PlanError::Cancelled));
-    assert!(
-        start.elapsed() < Duration::from_secs(10),
-        "cancellation was not observed within the sample"
-    );
+    assert_cancels(&req, Duration::from_millis(100), Duration::from_secs(10));
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Request extraction with problem+json rejections. axum's `Json` answers its rejections
 //! in plain text and loses the field position; this extractor checks the media type
-//! (415), the size (413, through `DefaultBodyLimit`), the JSON syntax (400) and the shape
-//! (422 with a JSON pointer), in that order.
+//! (415), the size (413, from the declared length or while reading), a stalled body
+//! (408), the JSON syntax (400) and the shape (422 with a JSON pointer), in that order.
 
 use super::AppState;
 use super::problem::Problem;
