@@ -15,7 +15,11 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 /// The algorithms compared by default: the paper's five and the DLS baseline.
-pub const ALL_ALGORITHMS: [&str; 6] = ["bas", "dls", "ga", "pso", "firefly", "qpso"];
+/// Taken from the solver validation's own table, so the two cannot disagree.
+pub const ALL_ALGORITHMS: [&str; 6] = {
+    let t = crate::task::ALGORITHMS;
+    [t[0].0, t[1].0, t[2].0, t[3].0, t[4].0, t[5].0]
+};
 
 /// Round cap in budget mode: high enough that only the budget stops a sample.
 const BUDGET_MAX_ROUNDS: u32 = 1_000_000;

@@ -446,7 +446,7 @@ fn validate_points(p: &mut Problems, points: &[[f64; 3]]) -> Option<Vec<Vector3<
 /// The parameters each algorithm takes, besides `seed`, `error_band`, `predict` and
 /// `max_rounds`. A parameter given for another algorithm is an error, so that a typo or a
 /// wrong algorithm name never falls back silently to a default.
-const ALGORITHMS: [(&str, &[&str]); 6] = [
+pub(crate) const ALGORITHMS: [(&str, &[&str]); 6] = [
     ("bas", &["c1", "c2", "explorations"]),
     ("dls", &["damping", "iterations"]),
     (
