@@ -12,12 +12,13 @@ pub mod http;
 pub mod kinematics;
 pub mod plan;
 pub mod robot;
+pub mod setpoints;
 pub mod solve;
 pub mod task;
 pub mod trajectory;
 mod validation;
 
-pub use plan::{PlanError, plan};
+pub use plan::{PlanError, plan, plan_with};
 pub use robot::{Robot, RobotInfo, RobotLibrary};
 pub use task::{Limits, PlanRequest, Task};
 pub use trajectory::{Summary, Trajectory};

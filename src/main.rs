@@ -200,6 +200,25 @@ struct ServeArgs {
     /// Grace period (s) for open requests after SIGTERM or Ctrl-C.
     #[arg(long, env = "BASPLAN_GRACE_S", default_value_t = server_defaults().grace.as_secs_f64())]
     grace_s: f64,
+    /// Setpoint streams open at once; one more is refused with 503.
+    #[arg(long, env = "BASPLAN_MAX_STREAMS", default_value_t = server_defaults().streams.max_streams)]
+    max_streams: usize,
+    /// Most setpoints in one stream.
+    #[arg(long, env = "BASPLAN_STREAM_MAX_SETPOINTS", default_value_t = server_defaults().streams.max_setpoints)]
+    stream_max_setpoints: u64,
+    /// Heartbeat after this long (s) without a stream event.
+    #[arg(long, env = "BASPLAN_STREAM_HEARTBEAT_S", default_value_t = server_defaults().streams.heartbeat.as_secs_f64())]
+    stream_heartbeat_s: f64,
+    /// A stream consumer that takes no event for this long (s) after it was due is
+    /// aborted as too slow.
+    #[arg(long, env = "BASPLAN_STREAM_MAX_LAG_S", default_value_t = server_defaults().streams.max_lag.as_secs_f64())]
+    stream_max_lag_s: f64,
+    /// Realtime lead (s) when a stream names none.
+    #[arg(long, env = "BASPLAN_STREAM_LEAD_S", default_value_t = server_defaults().streams.default_lead.as_secs_f64())]
+    stream_lead_s: f64,
+    /// Largest WebSocket window of unacknowledged setpoints.
+    #[arg(long, env = "BASPLAN_STREAM_MAX_WINDOW", default_value_t = server_defaults().streams.max_window)]
+    stream_max_window: u64,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -237,6 +256,15 @@ impl ServeArgs {
             token: self.token.clone().filter(|t| !t.is_empty()),
             cors_origins: self.cors_origins.clone(),
             grace: seconds("grace-s", self.grace_s)?,
+            streams: http::StreamConfig {
+                max_streams: self.max_streams,
+                max_setpoints: self.stream_max_setpoints,
+                heartbeat: seconds("stream-heartbeat-s", self.stream_heartbeat_s)?,
+                max_lag: seconds("stream-max-lag-s", self.stream_max_lag_s)?,
+                default_lead: seconds("stream-lead-s", self.stream_lead_s)?,
+                max_window: self.stream_max_window,
+                ..defaults.streams
+            },
         })
     }
 }

@@ -42,6 +42,16 @@ impl std::error::Error for PlanError {}
 /// Plans the whole task. Checks `cancel` before every sample and every solver round, so a
 /// caller can stop a long plan within one round's work.
 pub fn plan(task: &Task, cancel: &AtomicBool) -> Result<Trajectory, PlanError> {
+    plan_with(task, cancel, |_, _| {})
+}
+
+/// [`plan`], calling `on_sample(joints, velocity_limit)` as soon as each sample is
+/// accepted (sample 0 first), so that a stream can send setpoints while the plan runs.
+pub fn plan_with(
+    task: &Task,
+    cancel: &AtomicBool,
+    mut on_sample: impl FnMut(&[f64], &[f64]),
+) -> Result<Trajectory, PlanError> {
     let started = Instant::now();
     let robot = &task.robot;
     let chain = robot.chain();
@@ -55,6 +65,7 @@ pub fn plan(task: &Task, cancel: &AtomicBool) -> Result<Trajectory, PlanError> {
             algorithm: task.solver.algorithm(),
             seed: task.seed,
             sample_interval: ts,
+            joint_limits: robot.joints().iter().map(|j| [j.min, j.max]).collect(),
         },
         task.samples,
     );
@@ -69,6 +80,7 @@ pub fn plan(task: &Task, cancel: &AtomicBool) -> Result<Trajectory, PlanError> {
     task.velocity.limits_at(0.0, &mut limit);
     let mut position = chain.position(&current);
     traj.push(&current, position, target0, &limit, false);
+    on_sample(&current, &limit);
     let mut previous_fitness = (target0 - position).norm_squared();
     let band2 = task.accept.error_band * task.accept.error_band;
 
@@ -129,6 +141,7 @@ pub fn plan(task: &Task, cancel: &AtomicBool) -> Result<Trajectory, PlanError> {
         counters.fk_evaluations += objective.evaluations();
         position = chain.position(&current);
         traj.push(&current, position, target, &limit, !accepted);
+        on_sample(&current, &limit);
         previous_fitness = fitness;
     }
     counters.solve_ms = started.elapsed().as_secs_f64() * 1e3;

@@ -19,6 +19,7 @@ pub struct Trajectory {
     seed: u64,
     sample_interval: f64,
     dof: usize,
+    joint_limits: Vec<[f64; 2]>,
     joints: Vec<f64>,
     position: Vec<[f64; 3]>,
     target: Vec<[f64; 3]>,
@@ -82,6 +83,9 @@ pub(crate) struct Header {
     pub algorithm: &'static str,
     pub seed: u64,
     pub sample_interval: f64,
+    /// Position limits `[min, max]` per joint (rad), kept so that a stream of the stored
+    /// plan can check every setpoint against the robot it was planned for.
+    pub joint_limits: Vec<[f64; 2]>,
 }
 
 /// Totals the plan loop keeps while it runs.
@@ -103,6 +107,7 @@ impl Trajectory {
             seed: h.seed,
             sample_interval: h.sample_interval,
             dof,
+            joint_limits: h.joint_limits,
             joints: Vec::with_capacity(samples * dof),
             position: Vec::with_capacity(samples),
             target: Vec::with_capacity(samples),
@@ -163,6 +168,10 @@ impl Trajectory {
     /// Sample interval Ts (s).
     pub fn sample_interval(&self) -> f64 {
         self.sample_interval
+    }
+    /// Position limits `[min, max]` per joint (rad) of the robot the plan is for.
+    pub fn joint_limits(&self) -> &[[f64; 2]] {
+        &self.joint_limits
     }
     /// Time of sample `k` (s).
     pub fn t(&self, k: usize) -> f64 {
@@ -307,6 +316,7 @@ impl Trajectory {
             + self.error.capacity() * size_of::<f64>()
             + (self.position.capacity() + self.target.capacity()) * size_of::<[f64; 3]>()
             + self.flagged.capacity()
+            + self.joint_limits.capacity() * size_of::<[f64; 2]>()
             + self
                 .joint_names
                 .iter()

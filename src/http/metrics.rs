@@ -28,6 +28,9 @@ pub struct Metrics {
     solves_rejected: AtomicU64,
     solves_cancelled: AtomicU64,
     solves_timed_out: AtomicU64,
+    streams_open: AtomicI64,
+    setpoints_sent: AtomicU64,
+    stream_ends: Mutex<BTreeMap<&'static str, u64>>,
 }
 
 impl Metrics {
@@ -73,6 +76,25 @@ impl Metrics {
         self.solves_timed_out.fetch_add(1, Ordering::Relaxed);
     }
 
+    /// A stream opened (`+1`) or closed (`-1`).
+    pub fn streams_open_add(&self, d: i64) {
+        self.streams_open.fetch_add(d, Ordering::Relaxed);
+    }
+    /// Streams open now.
+    pub fn streams_open(&self) -> i64 {
+        self.streams_open.load(Ordering::Relaxed)
+    }
+    /// Setpoints handed to stream transports.
+    pub fn setpoints_sent(&self, n: u64) {
+        self.setpoints_sent.fetch_add(n, Ordering::Relaxed);
+    }
+    /// A stream ended: `end` when complete, else its abort reason.
+    pub fn stream_ended(&self, how: &'static str) {
+        if let Ok(mut m) = self.stream_ends.lock() {
+            *m.entry(how).or_default() += 1;
+        }
+    }
+
     /// The exposition text. `stored` is (plans, bytes) in the plan store.
     pub fn render(&self, stored: (usize, usize)) -> String {
         let mut out = String::new();
@@ -110,7 +132,17 @@ impl Metrics {
              basplan_solve_duration_seconds_sum {sum}\n\
              basplan_solve_duration_seconds_count {count}"
         );
-        let gauges: [(&str, &str, &str, String); 6] = [
+        let _ = writeln!(
+            out,
+            "# HELP basplan_streams_ended_total Streams ended, by how: end, or the abort reason.\n\
+             # TYPE basplan_streams_ended_total counter"
+        );
+        if let Ok(m) = self.stream_ends.lock() {
+            for (how, n) in m.iter() {
+                let _ = writeln!(out, "basplan_streams_ended_total{{how=\"{how}\"}} {n}");
+            }
+        }
+        let gauges: [(&str, &str, &str, String); 8] = [
             (
                 "basplan_solves_running",
                 "gauge",
@@ -134,6 +166,18 @@ impl Metrics {
                 "counter",
                 "Solves stopped at the solve time limit.",
                 self.solves_timed_out.load(Ordering::Relaxed).to_string(),
+            ),
+            (
+                "basplan_streams_open",
+                "gauge",
+                "Setpoint streams open now.",
+                self.streams_open().to_string(),
+            ),
+            (
+                "basplan_setpoints_sent_total",
+                "counter",
+                "Setpoints handed to stream transports.",
+                self.setpoints_sent.load(Ordering::Relaxed).to_string(),
             ),
             (
                 "basplan_stored_plans",

@@ -14,9 +14,11 @@ mod pool;
 mod problem;
 mod routes;
 mod store;
+mod stream;
 
 pub use problem::{PROBLEM_JSON, Problem};
 pub use store::StoreBounds;
+pub use stream::StreamConfig;
 
 use crate::{Limits, RobotLibrary};
 use axum::Router;
@@ -27,7 +29,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 use tokio::net::TcpListener;
-use tokio::sync::watch;
+use tokio::sync::{Semaphore, watch};
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::request_id::{
     MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
@@ -61,6 +63,8 @@ pub struct Config {
     pub cors_origins: Vec<String>,
     /// How long open requests may finish after a shutdown signal.
     pub grace: Duration,
+    /// Stream bounds and defaults.
+    pub streams: StreamConfig,
 }
 
 impl Default for Config {
@@ -83,6 +87,7 @@ impl Default for Config {
             token: None,
             cors_origins: Vec::new(),
             grace: Duration::from_secs(10),
+            streams: StreamConfig::default(),
         }
     }
 }
@@ -97,6 +102,7 @@ pub struct AppState {
     metrics: Arc<metrics::Metrics>,
     openapi_json: axum::body::Bytes,
     shutdown: watch::Sender<bool>,
+    streams: Arc<Semaphore>,
 }
 
 impl AppState {
@@ -113,6 +119,7 @@ impl AppState {
             metrics,
             library: Arc::new(library),
             openapi_json: openapi_json().into(),
+            streams: Arc::new(Semaphore::new(config.streams.max_streams)),
             config: Arc::new(config),
             shutdown: watch::Sender::new(false),
         }
@@ -131,6 +138,9 @@ fn routes(
     let v1 = OpenApiRouter::new()
         .routes(routes!(routes::plans::create_plan))
         .routes(routes!(routes::plans::get_plan))
+        .routes(routes!(routes::streams::stream_plan))
+        .routes(routes!(routes::streams::stream_plan_ws))
+        .routes(routes!(routes::streams::create_stream))
         .routes(routes!(routes::comparisons::create_comparison))
         .routes(routes!(routes::robots::list_robots))
         .routes(routes!(routes::robots::get_robot));

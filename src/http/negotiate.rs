@@ -1,5 +1,5 @@
-//! Content negotiation for plan bodies: JSON (the default) or CSV for spreadsheet and
-//! MATLAB users, chosen from `Accept` by quality value. An `Accept` that allows neither
+//! Content negotiation by quality value: plan bodies are JSON (the default) or CSV for
+//! spreadsheet and MATLAB users; streams are SSE (the default) or NDJSON. An `Accept` that allows neither
 //! is a 406 problem rather than a silent JSON answer.
 
 use super::problem::Problem;
@@ -26,12 +26,14 @@ impl Format {
     }
 }
 
-/// Picks the format from an `Accept` header value; `None` when it allows neither.
-pub fn choose(accept: Option<&str>) -> Option<Format> {
+/// The offer in `offers` (most preferred first) that `accept` rates highest by quality
+/// value, ties going to the earlier offer; `None` when it allows none of them. A missing
+/// or empty `Accept` takes the first offer.
+pub fn best<T: Copy>(accept: Option<&str>, offers: &[(&str, T)]) -> Option<T> {
     let Some(accept) = accept.filter(|a| !a.trim().is_empty()) else {
-        return Some(Format::Json);
+        return offers.first().map(|o| o.1);
     };
-    let (mut json_q, mut csv_q) = (0.0f64, 0.0f64);
+    let mut q_of = vec![0.0f64; offers.len()];
     for range in accept.split(',') {
         let mut parts = range.split(';');
         let media = parts.next().unwrap_or("").trim().to_ascii_lowercase();
@@ -41,23 +43,44 @@ pub fn choose(accept: Option<&str>) -> Option<Format> {
             .filter(|q| q.is_finite())
             .unwrap_or(1.0)
             .clamp(0.0, 1.0);
-        match media.as_str() {
-            "application/json" | "application/*" => json_q = json_q.max(q),
-            "text/csv" | "text/*" => csv_q = csv_q.max(q),
-            "*/*" => {
-                json_q = json_q.max(q);
-                csv_q = csv_q.max(q * 0.999);
+        for ((offer, _), best_q) in offers.iter().zip(q_of.iter_mut()) {
+            let kind = offer.split('/').next().unwrap_or("");
+            let matches = media == *offer
+                || media == "*/*"
+                || media.strip_suffix("/*").is_some_and(|m| m == kind);
+            if matches {
+                *best_q = best_q.max(q);
             }
-            _ => {}
         }
     }
-    if json_q <= 0.0 && csv_q <= 0.0 {
-        None
-    } else if csv_q > json_q {
-        Some(Format::Csv)
-    } else {
-        Some(Format::Json)
+    let mut pick: Option<(f64, T)> = None;
+    for (q, (_, value)) in q_of.into_iter().zip(offers) {
+        if q > 0.0 && pick.is_none_or(|(best_q, _)| q > best_q) {
+            pick = Some((q, *value));
+        }
     }
+    pick.map(|p| p.1)
+}
+
+/// A 406 naming what `accept` asked for and what this route serves.
+pub fn not_acceptable(accept: Option<&str>, served: &str) -> Problem {
+    Problem::new(
+        StatusCode::NOT_ACCEPTABLE,
+        "not-acceptable",
+        "Not acceptable",
+        format!("Accept is '{}'; {served}", accept.unwrap_or("")),
+    )
+}
+
+/// Picks the format from an `Accept` header value; `None` when it allows neither.
+pub fn choose(accept: Option<&str>) -> Option<Format> {
+    best(
+        accept,
+        &[
+            ("application/json", Format::Json),
+            ("text/csv", Format::Csv),
+        ],
+    )
 }
 
 impl<S: Send + Sync> FromRequestParts<S> for Format {
@@ -69,15 +92,7 @@ impl<S: Send + Sync> FromRequestParts<S> for Format {
             .get(header::ACCEPT)
             .and_then(|v| v.to_str().ok());
         choose(accept).ok_or_else(|| {
-            Problem::new(
-                StatusCode::NOT_ACCEPTABLE,
-                "not-acceptable",
-                "Not acceptable",
-                format!(
-                    "Accept is '{}'; plans are served as application/json or text/csv",
-                    accept.unwrap_or("")
-                ),
-            )
+            not_acceptable(accept, "plans are served as application/json or text/csv")
         })
     }
 }

@@ -5,6 +5,7 @@
 //! serialises by hand to avoid copying samples).
 
 use super::problem::{PROBLEM_JSON, Problem};
+use super::stream::event::{Event, SetpointDoc};
 use crate::trajectory::{SteadyState, Summary};
 use std::collections::BTreeMap;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
@@ -23,10 +24,11 @@ use utoipa::{IntoResponses, Modify, OpenApi, ToSchema};
     ),
     tags(
         (name = "plans", description = "Plan trajectories and read stored plans"),
+        (name = "streams", description = "Setpoints for robot gateways: SSE, NDJSON and WebSocket, paced and resumable"),
         (name = "robots", description = "The robot library"),
         (name = "operations", description = "Health, readiness and metrics")
     ),
-    components(schemas(Problem, PlanDoc, SampleDoc, Summary, SteadyState)),
+    components(schemas(Problem, PlanDoc, SampleDoc, Summary, SteadyState, Event, SetpointDoc)),
     modifiers(&BearerScheme)
 )]
 pub struct ApiDoc;
@@ -75,27 +77,95 @@ pub struct PlanErrors;
 
 impl IntoResponses for PlanErrors {
     fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
-        problems(&[
-            (400, "The body is not valid JSON"),
-            UNAUTHORIZED,
-            (406, "Accept allows neither application/json nor text/csv"),
-            (408, "The body stalled past the body timeout"),
-            (
-                413,
-                "The body is larger than the body limit (default 1 MiB)",
-            ),
-            (415, "Content-Type is missing or not application/json"),
-            (
-                422,
-                "The request cannot be planned: each bad field is listed by JSON pointer with \
+        plan_problems((406, "Accept allows neither application/json nor text/csv"))
+    }
+}
+
+/// The problems of a POSTed plan request, with the route's own 406.
+fn plan_problems(
+    not_acceptable: (u16, &str),
+) -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+    problems(&[
+        (400, "The body is not valid JSON"),
+        UNAUTHORIZED,
+        not_acceptable,
+        (408, "The body stalled past the body timeout"),
+        (
+            413,
+            "The body is larger than the body limit (default 1 MiB)",
+        ),
+        (415, "Content-Type is missing or not application/json"),
+        (
+            422,
+            "The request cannot be planned: each bad field is listed by JSON pointer with \
                  the limit it broke (ranges, joint counts, robot id, algorithm, sample and \
                  round limits, an unreachable velocity-limit combination)",
-            ),
-            (
-                503,
-                "Every solve worker is busy (with Retry-After), the solve passed the time \
+        ),
+        (
+            503,
+            "Every solve worker is busy (with Retry-After), the solve passed the time \
                  limit, or the server is shutting down",
-            ),
+        ),
+    ])
+}
+
+const STREAM_406: (u16, &str) = (
+    406,
+    "Accept allows neither text/event-stream nor application/x-ndjson",
+);
+const STREAM_422: (u16, &str) = (
+    422,
+    "A query parameter or Last-Event-ID is out of range (each is named, with its limit), or \
+     the stream would pass the setpoint limit",
+);
+const STREAM_503: (u16, &str) = (
+    503,
+    "Every stream slot is taken (with Retry-After), or the server is shutting down",
+);
+
+pub struct CreateStreamErrors;
+
+impl IntoResponses for CreateStreamErrors {
+    fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+        let mut all = plan_problems(STREAM_406);
+        all.insert(
+            "503".into(),
+            problems(&[(
+                503,
+                "Every stream slot or solve worker is busy (with Retry-After), or the server \
+                 is shutting down",
+            )])
+            .remove("503")
+            .unwrap_or_else(|| RefOr::T(Default::default())),
+        );
+        all
+    }
+}
+
+pub struct StreamErrors;
+
+impl IntoResponses for StreamErrors {
+    fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+        problems(&[
+            UNAUTHORIZED,
+            (404, "No plan has this id, or it was evicted"),
+            STREAM_406,
+            STREAM_422,
+            STREAM_503,
+        ])
+    }
+}
+
+pub struct WebSocketErrors;
+
+impl IntoResponses for WebSocketErrors {
+    fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+        problems(&[
+            (400, "Not a WebSocket upgrade request"),
+            UNAUTHORIZED,
+            (404, "No plan has this id, or it was evicted"),
+            STREAM_422,
+            STREAM_503,
         ])
     }
 }

@@ -13,7 +13,7 @@ use crate::{PlanError, Task, Trajectory};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use tokio::sync::Semaphore;
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
 /// Why a solve produced no trajectory.
 #[derive(Debug)]
@@ -65,6 +65,22 @@ impl SolvePool {
         self.permits.available_permits() > 0
     }
 
+    /// Takes a worker for a job to be started later, or refuses at once when all are
+    /// busy: a handler that must answer before the work starts (a stream) reserves first.
+    pub fn reserve(&self) -> Result<Reservation, SolveError> {
+        let Ok(permit) = self.permits.clone().try_acquire_owned() else {
+            self.metrics.solve_rejected();
+            return Err(SolveError::Busy {
+                workers: self.workers,
+            });
+        };
+        Ok(Reservation {
+            permit,
+            timeout: self.timeout,
+            metrics: self.metrics.clone(),
+        })
+    }
+
     /// Plans `task` on a worker, or refuses at once when all are busy, then runs `finish`
     /// on the finished trajectory on the same thread: rendering a long plan is CPU work
     /// too, and doing it there saves a second trip through the blocking pool.
@@ -73,10 +89,40 @@ impl SolvePool {
         task: Task,
         finish: impl FnOnce(Trajectory) -> R + Send + 'static,
     ) -> Result<R, SolveError> {
+        self.reserve()?.solve(task, |_, _| {}, finish).await
+    }
+
+    /// Runs any cancellable CPU job on a worker, or refuses at once when all are busy.
+    /// The job must watch the flag: it is raised when nobody waits for the result.
+    pub async fn run<R: Send + 'static>(
+        &self,
+        job: impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static,
+    ) -> Result<R, SolveError> {
+        self.reserve()?.run(job).await
+    }
+}
+
+/// A worker taken from the pool and not yet used; dropping it frees the worker.
+#[derive(Debug)]
+pub struct Reservation {
+    permit: OwnedSemaphorePermit,
+    timeout: Duration,
+    metrics: Arc<Metrics>,
+}
+
+impl Reservation {
+    /// Plans `task` on this worker, calling `on_sample` for each accepted sample, then
+    /// `finish` on the trajectory; a non-finite plan is an internal error, never output.
+    pub async fn solve<R: Send + 'static>(
+        self,
+        task: Task,
+        mut on_sample: impl FnMut(&[f64], &[f64]) + Send + 'static,
+        finish: impl FnOnce(Trajectory) -> R + Send + 'static,
+    ) -> Result<R, SolveError> {
         let metrics = self.metrics.clone();
         self.run(move |flag| {
             let started = Instant::now();
-            match crate::plan(&task, flag) {
+            match crate::plan_with(&task, flag, &mut on_sample) {
                 Ok(traj) if !traj.is_finite() => Err(SolveError::Internal(
                     "the plan holds a non-finite number".into(),
                 )),
@@ -90,39 +136,37 @@ impl SolvePool {
         .await
     }
 
-    /// Runs any cancellable CPU job on a worker, or refuses at once when all are busy.
-    /// The job must watch the flag: it is raised when nobody waits for the result.
+    /// Runs a cancellable CPU job on this worker, stopped at the pool's time limit.
     pub async fn run<R: Send + 'static>(
-        &self,
+        self,
         job: impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static,
     ) -> Result<R, SolveError> {
-        let Ok(permit) = self.permits.clone().try_acquire_owned() else {
-            self.metrics.solve_rejected();
-            return Err(SolveError::Busy {
-                workers: self.workers,
-            });
-        };
+        let Self {
+            permit,
+            timeout,
+            metrics,
+        } = self;
         let flag = Arc::new(AtomicBool::new(false));
         let guard = CancelOnDrop(flag.clone());
-        let metrics = self.metrics.clone();
         let span = tracing::Span::current();
+        let job_metrics = metrics.clone();
         let handle = tokio::task::spawn_blocking(move || {
             let _permit = permit;
             let _span = span.enter();
-            metrics.solves_running_add(1);
+            job_metrics.solves_running_add(1);
             let result = job(&flag);
-            metrics.solves_running_add(-1);
+            job_metrics.solves_running_add(-1);
             if matches!(result, Err(SolveError::Cancelled)) {
-                metrics.solve_cancelled();
+                job_metrics.solve_cancelled();
             }
             result
         });
-        let outcome = tokio::time::timeout(self.timeout, handle).await;
+        let outcome = tokio::time::timeout(timeout, handle).await;
         drop(guard);
         match outcome {
             Err(_) => {
-                self.metrics.solve_timed_out();
-                Err(SolveError::TimedOut(self.timeout))
+                metrics.solve_timed_out();
+                Err(SolveError::TimedOut(timeout))
             }
             Ok(Err(join)) => Err(SolveError::Internal(format!("the solve failed: {join}"))),
             Ok(Ok(result)) => result,

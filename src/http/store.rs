@@ -44,11 +44,16 @@ impl PlanStore {
     /// Stores a plan under a fresh id, evicting the oldest as needed; `None` when the
     /// plan alone exceeds the byte bound (or the store holds no plans at all).
     pub fn insert(&self, plan: Arc<Trajectory>) -> Option<String> {
+        self.insert_as(new_id(), plan)
+    }
+
+    /// [`PlanStore::insert`] under an id handed out earlier by [`new_id`] (a
+    /// stream names its plan before the plan exists).
+    pub fn insert_as(&self, id: String, plan: Arc<Trajectory>) -> Option<String> {
         let size = plan.heap_bytes();
         if size > self.bounds.max_bytes || self.bounds.max_plans == 0 {
             return None;
         }
-        let id = new_id();
         let mut inner = self.inner.lock().ok()?;
         while inner.plans.len() >= self.bounds.max_plans
             || inner.bytes + size > self.bounds.max_bytes
@@ -85,7 +90,7 @@ impl PlanStore {
 }
 
 /// 128 random bits as 32 hex digits: unguessable, so ids do not leak other users' plans.
-fn new_id() -> String {
+pub fn new_id() -> String {
     use rand::Rng as _;
     let v: u128 = rand::rng().random();
     format!("{v:032x}")

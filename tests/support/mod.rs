@@ -1,3 +1,4 @@
 //! Helpers for the HTTP tests.
 
 pub mod server;
+pub mod stream_client;

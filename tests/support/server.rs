@@ -65,6 +65,19 @@ impl Server {
             .unwrap_or_else(|| panic!("metric {name} missing from:\n{text}"))
     }
 
+    /// The value of metric `name` on the series whose labels contain `label` (e.g.
+    /// `how="end"`); 0 when there is no such series yet.
+    pub fn metric_with(&self, name: &str, label: &str) -> f64 {
+        let text = reqwest::blocking::get(self.url("/metrics"))
+            .expect("metrics")
+            .text()
+            .expect("metrics text");
+        text.lines()
+            .filter(|l| l.starts_with(&format!("{name}{{")) && l.contains(label))
+            .find_map(|l| l.rsplit(' ').next()?.parse().ok())
+            .unwrap_or(0.0)
+    }
+
     /// Waits (bounded) until `cond` holds; panics with `what` if it never does.
     pub fn wait_until(&self, what: &str, mut cond: impl FnMut(&Server) -> bool) {
         let deadline = Instant::now() + Duration::from_secs(20);

@@ -5,3 +5,4 @@ pub mod docs;
 pub mod ops;
 pub mod plans;
 pub mod robots;
+pub mod streams;

@@ -1,0 +1,372 @@
+//! Setpoint streams: a stored plan over SSE, NDJSON or WebSocket, and plan-as-you-stream.
+//! Each handler validates, takes a stream slot, and hands a [`Stream`] to the one driver.
+
+use crate::http::AppState;
+use crate::http::extract::Body;
+use crate::http::negotiate::{best, not_acceptable};
+use crate::http::openapi::{CreateStreamErrors, StreamErrors, WebSocketErrors};
+use crate::http::problem::Problem;
+use crate::http::store::new_id;
+use crate::http::stream::driver::{AbortOnDrop, Control, Feed, Io, Source, Stream};
+use crate::http::stream::event::{Encoding, Event, StreamHeader, Units};
+use crate::http::stream::sink::Sink;
+use crate::http::stream::{StreamOptions, parse_query};
+use crate::setpoints::{Cursor, Grid, GrowingSamples, Guard};
+use crate::task::PlanRequest;
+use crate::{Trajectory, ValidationError};
+use axum::extract::ws::{Message, WebSocketUpgrade, rejection::WebSocketUpgradeRejection};
+use axum::extract::{Path, RawQuery, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use futures_util::StreamExt as _;
+use serde::Deserialize;
+use std::sync::Arc;
+use tokio::sync::{OwnedSemaphorePermit, mpsc};
+
+/// Stream a stored plan (SSE or NDJSON).
+///
+/// Events: `header`, then `setpoints` batches, then `end` (the last position at rest),
+/// or `abort` with a reason at any point. Over SSE every setpoint event has `id:` = its
+/// last sequence number; reconnecting with `Last-Event-ID: N` continues after N with no
+/// gap and no duplicate, and `Last-Event-ID` of the final setpoint answers 204.
+#[utoipa::path(
+    get,
+    path = "/plans/{id}/stream",
+    tag = "streams",
+    params(
+        ("id" = String, Path, description = "Plan id"),
+        ("Last-Event-ID" = Option<u64>, Header, description = "Resume after this setpoint"),
+        crate::http::stream::StreamQuery
+    ),
+    responses(
+        (status = 200, description = "The stream: SSE by default, NDJSON for Accept: application/x-ndjson",
+            content((Event = "text/event-stream"), (Event = "application/x-ndjson"))),
+        (status = 204, description = "Last-Event-ID is the final setpoint: nothing is left to send"),
+        StreamErrors
+    ),
+    security((), ("bearer" = []))
+)]
+pub async fn stream_plan(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+    RawQuery(query): RawQuery,
+    headers: HeaderMap,
+) -> Result<Response, Problem> {
+    let encoding = body_encoding(&headers)?;
+    let last_event_id = headers.get("last-event-id").and_then(|v| v.to_str().ok());
+    let options = parse_query(query.as_deref())?.validate(&st.config.streams, last_event_id)?;
+    let traj = stored(&st, &id)?;
+    let grid = options.grid(traj.sample_interval(), traj.len(), &st.config.streams)?;
+    if options.after == Some(grid.last_seq()) {
+        return Ok(StatusCode::NO_CONTENT.into_response());
+    }
+    let stream = stored_stream(&st, id, traj, grid, options, None)?;
+    Ok(body_response(&st, stream, encoding, StatusCode::OK))
+}
+
+/// Plan and stream at once.
+///
+/// Validates the plan request, then streams each setpoint as soon as it is planned and
+/// due, paced in real time from the first one (the same events and query parameters as
+/// a stored plan's stream). The finished plan is stored under the header's `plan_id`
+/// (also in `Location`), and can be replayed from there. A setpoint the planner cannot
+/// produce by its due time ends the stream with `abort` (reason `late`).
+#[utoipa::path(
+    post,
+    path = "/streams",
+    tag = "streams",
+    params(crate::http::stream::StreamQuery),
+    request_body(content = PlanRequest, content_type = "application/json"),
+    responses(
+        (status = 201, description = "The stream of the plan being solved; Location names the stored plan",
+            headers(("Location" = String, description = "/v1/plans/{id}")),
+            content((Event = "text/event-stream"), (Event = "application/x-ndjson"))),
+        CreateStreamErrors
+    ),
+    security((), ("bearer" = []))
+)]
+pub async fn create_stream(
+    State(st): State<AppState>,
+    RawQuery(query): RawQuery,
+    headers: HeaderMap,
+    Body(request): Body<PlanRequest>,
+) -> Result<Response, Problem> {
+    let encoding = body_encoding(&headers)?;
+    let config = &st.config.streams;
+    let options = parse_query(query.as_deref())?.validate(config, None)?;
+    if options.after.is_some() {
+        return Err(ValidationError::one(
+            "/query/last_event_id",
+            "a new plan has nothing to resume; resume its stored plan with GET /v1/plans/{id}/stream",
+        )
+        .into());
+    }
+    let task = request.validate(&st.library, &st.config.limits)?;
+    let grid = options.grid(task.sample_interval(), task.samples(), config)?;
+    let slot = take_slot(&st)?;
+    let worker = st.pool.reserve()?;
+    let id = new_id();
+    let robot = task.robot().clone();
+    let (feed_tx, feed) = mpsc::unbounded_channel();
+    let done_tx = feed_tx.clone();
+    let store = st.store.clone();
+    let plan_id = id.clone();
+    let solve = tokio::spawn(async move {
+        let result = worker
+            .solve(
+                task,
+                move |joints, limit| {
+                    let _ = feed_tx.send(Feed::Sample([joints, limit].concat()));
+                },
+                move |traj| {
+                    store.insert_as(plan_id, Arc::new(traj));
+                },
+            )
+            .await;
+        let _ = done_tx.send(Feed::Done(result.map_err(|e| Problem::from(e).detail)));
+    });
+    let limits: Vec<[f64; 2]> = robot.joints().iter().map(|j| [j.min, j.max]).collect();
+    let stream = Stream {
+        cursor: Cursor::new(grid, Guard::new(limits), None),
+        source: Source::Live {
+            samples: GrowingSamples::new(grid.sample_interval(), robot.dof()),
+            feed,
+            finished: false,
+            _solve: AbortOnDrop(solve),
+        },
+        header: header(&id, robot.id(), robot.joint_names(), &grid, &options, None),
+        options,
+        config: config.clone(),
+        metrics: st.metrics.clone(),
+        slot,
+    };
+    let mut resp = body_response(&st, stream, encoding, StatusCode::CREATED);
+    if let Ok(v) = HeaderValue::from_str(&format!("/v1/plans/{id}")) {
+        resp.headers_mut().insert(header::LOCATION, v);
+    }
+    Ok(resp)
+}
+
+/// Stream a stored plan over a WebSocket, with flow control.
+///
+/// The server sends the same events as JSON text messages. The gateway may send
+/// `{"type":"ack","seq":N}` (at most `window` setpoints are in flight unacknowledged),
+/// `{"type":"hold"}` (the server stops advancing and answers `held`),
+/// `{"type":"resume"}` (answers `resumed`, paced from now) and `{"type":"stop"}` (the
+/// server sends `abort` with reason `stopped` and closes). Resume a broken connection
+/// with the `last_event_id` query parameter.
+#[utoipa::path(
+    get,
+    path = "/plans/{id}/ws",
+    tag = "streams",
+    params(("id" = String, Path, description = "Plan id"), crate::http::stream::StreamQuery),
+    responses(
+        (status = 101, description = "Switching to the WebSocket protocol; events follow as JSON text messages",
+            body = Event),
+        WebSocketErrors
+    ),
+    security((), ("bearer" = []))
+)]
+pub async fn stream_plan_ws(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+    RawQuery(query): RawQuery,
+    upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
+) -> Result<Response, Problem> {
+    let options = parse_query(query.as_deref())?.validate(&st.config.streams, None)?;
+    let traj = stored(&st, &id)?;
+    let grid = options.grid(traj.sample_interval(), traj.len(), &st.config.streams)?;
+    let upgrade = upgrade.map_err(|r| {
+        Problem::new(
+            r.status(),
+            "websocket-required",
+            "WebSocket upgrade required",
+            r.body_text(),
+        )
+    })?;
+    let window = Some(options.window);
+    let stream = stored_stream(&st, id, traj, grid, options, window)?;
+    let shutdown = st.shutdown.subscribe();
+    Ok(upgrade.on_upgrade(move |socket| async move {
+        let (sink, mut incoming) = socket.split();
+        let (controls_tx, controls) = mpsc::channel(64);
+        let reader = tokio::spawn(async move {
+            while let Some(Ok(message)) = incoming.next().await {
+                let control = match message {
+                    Message::Text(text) => parse_control(&text),
+                    Message::Close(_) => break,
+                    _ => continue,
+                };
+                if controls_tx.send(control).await.is_err() {
+                    break;
+                }
+            }
+        });
+        let io = Io {
+            sink: Sink::Socket(sink),
+            controls: Some(controls),
+            shutdown,
+        };
+        stream.run(io).await;
+        reader.abort();
+    }))
+}
+
+/// A gateway's message, as documented on the WebSocket route.
+#[derive(Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+enum ClientMessage {
+    Ack { seq: u64 },
+    Hold,
+    Resume,
+    Stop,
+}
+
+fn parse_control(text: &str) -> Control {
+    match serde_json::from_str::<ClientMessage>(text) {
+        Ok(ClientMessage::Ack { seq }) => Control::Ack(seq),
+        Ok(ClientMessage::Hold) => Control::Hold,
+        Ok(ClientMessage::Resume) => Control::Resume,
+        Ok(ClientMessage::Stop) => Control::Stop,
+        Err(e) => Control::Invalid(format!(
+            "not understood ({e}); send {{\"type\":\"ack\",\"seq\":N}}, hold, resume or stop"
+        )),
+    }
+}
+
+/// SSE unless `Accept` prefers NDJSON; 406 when it allows neither.
+fn body_encoding(headers: &HeaderMap) -> Result<Encoding, Problem> {
+    let accept = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok());
+    best(
+        accept,
+        &[
+            ("text/event-stream", Encoding::Sse),
+            ("application/x-ndjson", Encoding::Ndjson),
+        ],
+    )
+    .ok_or_else(|| {
+        not_acceptable(
+            accept,
+            "streams are served as text/event-stream or application/x-ndjson",
+        )
+    })
+}
+
+fn stored(st: &AppState, id: &str) -> Result<Arc<Trajectory>, Problem> {
+    st.store
+        .get(id)
+        .ok_or_else(|| Problem::not_found(format!("no stored plan has id '{id}'")))
+}
+
+/// A place among the open streams, or 503 when all are taken.
+fn take_slot(st: &AppState) -> Result<OwnedSemaphorePermit, Problem> {
+    if st.is_shutting_down() {
+        return Err(Problem::unavailable(
+            "shutting-down",
+            "Shutting down",
+            "the server is shutting down",
+            5,
+        ));
+    }
+    st.streams.clone().try_acquire_owned().map_err(|_| {
+        Problem::unavailable(
+            "too-many-streams",
+            "Too many streams",
+            format!(
+                "all {} stream slots are in use (--max-streams); retry shortly",
+                st.config.streams.max_streams
+            ),
+            1,
+        )
+    })
+}
+
+fn header(
+    plan_id: &str,
+    robot: &str,
+    joint_names: Vec<String>,
+    grid: &Grid,
+    options: &StreamOptions,
+    window: Option<u64>,
+) -> StreamHeader {
+    StreamHeader {
+        plan_id: plan_id.to_owned(),
+        robot: robot.to_owned(),
+        joint_names,
+        units: Units {
+            t: "s",
+            joints: "rad",
+            velocities: "rad/s",
+        },
+        interval: grid.interval(),
+        sample_interval: grid.sample_interval(),
+        setpoints: grid.len(),
+        first_seq: options.after.map_or(0, |a| a + 1),
+        batch: options.batch,
+        pace: options.pace,
+        lead: options.lead.as_secs_f64(),
+        window,
+    }
+}
+
+fn stored_stream(
+    st: &AppState,
+    id: String,
+    traj: Arc<Trajectory>,
+    grid: Grid,
+    options: StreamOptions,
+    window: Option<u64>,
+) -> Result<Stream, Problem> {
+    let slot = take_slot(st)?;
+    let header = header(
+        &id,
+        traj.robot(),
+        traj.joint_names().to_vec(),
+        &grid,
+        &options,
+        window,
+    );
+    Ok(Stream {
+        cursor: Cursor::new(
+            grid,
+            Guard::new(traj.joint_limits().to_vec()),
+            options.after,
+        ),
+        source: Source::Stored(traj),
+        header,
+        options,
+        config: st.config.streams.clone(),
+        metrics: st.metrics.clone(),
+        slot,
+    })
+}
+
+/// Runs `stream` into a response body in `encoding`.
+fn body_response(
+    st: &AppState,
+    stream: Stream,
+    encoding: Encoding,
+    status: StatusCode,
+) -> Response {
+    let (tx, rx) = mpsc::channel(st.config.streams.buffer_events + 1);
+    let io = Io {
+        sink: Sink::Body { tx, encoding },
+        controls: None,
+        shutdown: st.shutdown.subscribe(),
+    };
+    tokio::spawn(stream.run(io));
+    let body = axum::body::Body::from_stream(futures_util::stream::unfold(rx, |mut rx| async {
+        rx.recv()
+            .await
+            .map(|bytes| (Ok::<_, std::convert::Infallible>(bytes), rx))
+    }));
+    let mut resp = (status, body).into_response();
+    let h = resp.headers_mut();
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static(encoding.content_type()),
+    );
+    h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    h.insert("x-accel-buffering", HeaderValue::from_static("no"));
+    resp
+}

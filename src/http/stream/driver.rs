@@ -1,0 +1,589 @@
+//! The one loop behind every stream: wait until the next batch's samples exist, until
+//! its send time (realtime: the stream's start plus the batch's time from the first
+//! setpoint; each setpoint is due `lead` after it is sent), and
+//! until the gateway's window has room; then build the batch through the core cursor
+//! (whose last check stops any setpoint that breaks a limit) and hand it to the sink
+//! within the lag bound. Every other way out is an explicit `abort` with a reason:
+//! shutdown, a failed check, a consumer too slow, a setpoint that would be late, a
+//! `stop`, or a plan that failed.
+
+use super::event::{AbortReason, Event, StreamHeader};
+use super::sink::{SendError, Sink};
+use super::{Pace, StreamConfig, StreamOptions};
+use crate::Trajectory;
+use crate::http::metrics::Metrics;
+use crate::setpoints::{Cursor, GrowingSamples, Samples};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::{OwnedSemaphorePermit, mpsc, watch};
+use tokio::task::JoinHandle;
+use tokio::time::{Instant, sleep_until};
+
+/// What a plan-as-you-stream's solve sends to its stream.
+#[derive(Debug)]
+pub enum Feed {
+    /// One accepted sample: its joints, then the velocity limit in force.
+    Sample(Vec<f64>),
+    /// The plan is done (and stored), or failed with this reason.
+    Done(Result<(), String>),
+}
+
+/// A message from the gateway (WebSocket).
+#[derive(Debug)]
+pub enum Control {
+    /// Every setpoint up to this one arrived.
+    Ack(u64),
+    /// Stop advancing.
+    Hold,
+    /// Advance again, paced from now.
+    Resume,
+    /// End the stream.
+    Stop,
+    /// A message that is not one of the above.
+    Invalid(String),
+}
+
+/// Aborts the solve task when the stream ends first (its worker is then freed).
+pub struct AbortOnDrop(pub JoinHandle<()>);
+
+impl Drop for AbortOnDrop {
+    fn drop(&mut self) {
+        self.0.abort();
+    }
+}
+
+/// Where the setpoints come from.
+pub enum Source {
+    /// A stored plan, shared with the store: a stream holds no copy of it.
+    Stored(Arc<Trajectory>),
+    /// A plan still being solved.
+    Live {
+        /// Samples so far.
+        samples: GrowingSamples,
+        /// From the solve.
+        feed: mpsc::UnboundedReceiver<Feed>,
+        /// Whether the plan is done and stored.
+        finished: bool,
+        /// The solve, stopped if the stream ends first.
+        _solve: AbortOnDrop,
+    },
+}
+
+impl Source {
+    fn samples(&self) -> &dyn SamplesRef {
+        match self {
+            Source::Stored(t) => t.as_ref(),
+            Source::Live { samples, .. } => samples,
+        }
+    }
+
+    /// Whether the setpoints up to `last` can be built. A live plan's final setpoint
+    /// waits until the plan is stored, so that its id resolves once `end` arrives.
+    fn is_ready(&self, cursor: &Cursor, last: u64) -> bool {
+        let finished = match self {
+            Source::Stored(_) => true,
+            Source::Live { finished, .. } => *finished,
+        };
+        (finished || last < cursor.grid().last_seq()) && self.samples().ready(cursor, last)
+    }
+
+    async fn recv(&mut self) -> Option<Feed> {
+        match self {
+            Source::Stored(_) => std::future::pending().await,
+            Source::Live { feed, .. } => feed.recv().await,
+        }
+    }
+}
+
+/// Object-safe view of [`Samples`] for the two sources.
+trait SamplesRef {
+    fn ready(&self, cursor: &Cursor, seq: u64) -> bool;
+    fn advance(&self, cursor: &mut Cursor) -> Result<crate::setpoints::Setpoint, String>;
+}
+
+impl<S: Samples> SamplesRef for S {
+    fn ready(&self, cursor: &Cursor, seq: u64) -> bool {
+        cursor.is_ready(seq, self)
+    }
+    fn advance(&self, cursor: &mut Cursor) -> Result<crate::setpoints::Setpoint, String> {
+        cursor.advance(self).map_err(|f| f.detail)
+    }
+}
+
+/// The transport side of a stream.
+pub struct Io {
+    /// Where events go.
+    pub sink: Sink,
+    /// Messages from the gateway; `None` for SSE and NDJSON.
+    pub controls: Option<mpsc::Receiver<Control>>,
+    /// Raised when the server shuts down.
+    pub shutdown: watch::Receiver<bool>,
+}
+
+/// Why the loop stopped before `end`.
+enum Stop {
+    Abort(AbortReason, String),
+    Gone,
+}
+
+/// Flow state of one connection.
+struct Flow {
+    held: bool,
+    acked: Option<u64>,
+    sent_last: Option<u64>,
+    /// Realtime pacing: (start instant, trajectory time it stands for).
+    anchor: Option<(Instant, f64)>,
+    /// When the next batch could first have gone.
+    pending_since: Option<Instant>,
+    next_beat: Instant,
+}
+
+/// What woke the loop.
+enum Wake {
+    Shutdown,
+    Gone,
+    Control(Option<Control>),
+    Feed(Option<Feed>),
+    Timer,
+    Beat,
+}
+
+/// One stream, ready to run.
+pub struct Stream {
+    /// Setpoints, checked.
+    pub cursor: Cursor,
+    /// Samples.
+    pub source: Source,
+    /// Sent first.
+    pub header: StreamHeader,
+    /// Client options.
+    pub options: StreamOptions,
+    /// Server bounds.
+    pub config: StreamConfig,
+    /// Counters.
+    pub metrics: Arc<Metrics>,
+    /// This stream's place among the open streams; freed when it ends.
+    pub slot: OwnedSemaphorePermit,
+}
+
+fn secs(s: f64) -> Duration {
+    Duration::try_from_secs_f64(s.max(0.0)).unwrap_or(Duration::MAX)
+}
+
+impl Stream {
+    /// Runs the stream to its `end` or `abort`, then closes the transport.
+    pub async fn run(mut self, io: Io) {
+        self.metrics.streams_open_add(1);
+        let mut flow = Flow {
+            held: false,
+            acked: None,
+            sent_last: None,
+            anchor: None,
+            pending_since: None,
+            next_beat: Instant::now() + self.config.heartbeat,
+        };
+        let Io {
+            mut sink,
+            mut controls,
+            mut shutdown,
+        } = io;
+        let outcome = self
+            .drive(&mut flow, &mut sink, &mut controls, &mut shutdown)
+            .await;
+        let (how, last) = match outcome {
+            Ok(()) => ("end", None),
+            Err(Stop::Gone) => ("consumer_gone", None),
+            Err(Stop::Abort(reason, detail)) => {
+                tracing::warn!(plan = %self.header.plan_id, reason = reason.as_str(), %detail, "stream aborted");
+                let event = Event::Abort {
+                    seq: flow.sent_last,
+                    reason,
+                    detail,
+                };
+                (reason.as_str(), Some(event))
+            }
+        };
+        sink.finish(last.as_ref(), self.config.max_lag).await;
+        self.metrics.stream_ended(how);
+        self.metrics.streams_open_add(-1);
+        drop(self.slot);
+    }
+
+    async fn drive(
+        &mut self,
+        flow: &mut Flow,
+        sink: &mut Sink,
+        controls: &mut Option<mpsc::Receiver<Control>>,
+        shutdown: &mut watch::Receiver<bool>,
+    ) -> Result<(), Stop> {
+        let lag = self.config.max_lag;
+        let first_of_connection = self.cursor.next_seq();
+        send(
+            sink,
+            &Event::Header(self.header.clone()),
+            Instant::now() + lag,
+        )
+        .await?;
+        loop {
+            if self.cursor.is_done() {
+                return Ok(());
+            }
+            let first = self.cursor.next_seq();
+            let last_seq = self.cursor.grid().last_seq();
+            let count = if first == last_seq {
+                1
+            } else {
+                self.options.batch.min(last_seq - first)
+            };
+            let last = first + count - 1;
+            let ready = self.source.is_ready(&self.cursor, last);
+            let now = Instant::now();
+            let t_first = self.cursor.grid().time(first);
+            if ready && flow.anchor.is_none() {
+                flow.anchor = Some((now, t_first));
+            }
+            // Realtime: the batch goes out at the stream's start plus its time from the
+            // first setpoint, and is due `lead` later.
+            let scheduled = match (self.options.pace, flow.anchor) {
+                (Pace::Realtime, Some((start, t0))) => Some(start + secs(t_first - t0)),
+                _ => None,
+            };
+            let due = scheduled.map(|s| s + self.options.lead);
+            let overdue = |what: &str| {
+                let late_ms = due.map_or(0.0, |d| (now - d).as_secs_f64() * 1e3);
+                Stop::Abort(
+                    AbortReason::Late,
+                    format!("setpoint {first} is {late_ms:.1} ms past its due time: {what}"),
+                )
+            };
+            let mut wake_at = None;
+            if !ready {
+                if due.is_some_and(|d| now > d) {
+                    return Err(overdue("the plan is behind real time"));
+                }
+                wake_at = due;
+            } else if !flow.held {
+                let send_at = scheduled.unwrap_or(now);
+                if now < send_at {
+                    wake_at = Some(send_at);
+                } else {
+                    let since = *flow.pending_since.get_or_insert(now);
+                    // The consumer must take the batch within the lag bound and, when
+                    // paced, before it is due.
+                    let deadline = due.map_or(since + lag, |d| d.min(since + lag));
+                    let base = flow.acked.map_or(first_of_connection, |a| a + 1);
+                    if last + 1 - base.min(last + 1) > self.options.window {
+                        if now >= deadline {
+                            return Err(Stop::Abort(
+                                AbortReason::TooSlow,
+                                format!(
+                                    "the window of {} setpoints stayed full past setpoint {first}'s deadline",
+                                    self.options.window
+                                ),
+                            ));
+                        }
+                        wake_at = Some(deadline);
+                    } else {
+                        if due.is_some_and(|d| now > d) {
+                            return Err(overdue("the server fell behind"));
+                        }
+                        self.send_batch(sink, flow, count, deadline).await?;
+                        continue;
+                    }
+                }
+            }
+            let wake = tokio::select! {
+                biased;
+                _ = shutdown.wait_for(|&s| s) => Wake::Shutdown,
+                () = sink.closed() => Wake::Gone,
+                c = recv_control(controls) => Wake::Control(c),
+                f = self.source.recv(), if !ready => Wake::Feed(f),
+                () = sleep_until(wake_at.unwrap_or(now)), if wake_at.is_some() => Wake::Timer,
+                () = sleep_until(flow.next_beat) => Wake::Beat,
+            };
+            match wake {
+                Wake::Shutdown => {
+                    return Err(Stop::Abort(
+                        AbortReason::Shutdown,
+                        "the server is shutting down".into(),
+                    ));
+                }
+                Wake::Gone | Wake::Control(None) => return Err(Stop::Gone),
+                Wake::Control(Some(c)) => self.control(c, sink, flow).await?,
+                Wake::Feed(f) => self.feed(f)?,
+                Wake::Timer => {}
+                Wake::Beat => {
+                    flow.next_beat = Instant::now() + self.config.heartbeat;
+                    send(sink, &Event::Heartbeat, Instant::now() + lag).await?;
+                }
+            }
+        }
+    }
+
+    /// Builds the next `count` setpoints (each checked) and sends them as one event.
+    async fn send_batch(
+        &mut self,
+        sink: &mut Sink,
+        flow: &mut Flow,
+        count: u64,
+        deadline: Instant,
+    ) -> Result<(), Stop> {
+        let samples = self.source.samples();
+        let mut setpoints = Vec::with_capacity(count as usize);
+        for _ in 0..count {
+            let sp = samples
+                .advance(&mut self.cursor)
+                .map_err(|detail| Stop::Abort(AbortReason::Limit, detail))?;
+            setpoints.push(sp);
+        }
+        let seq = self.cursor.next_seq() - 1;
+        let event = if self.cursor.is_done() {
+            Event::End {
+                seq,
+                setpoint: setpoints.pop().ok_or(Stop::Gone)?,
+            }
+        } else {
+            Event::Setpoints { seq, setpoints }
+        };
+        send(sink, &event, deadline).await?;
+        self.metrics.setpoints_sent(count);
+        flow.sent_last = Some(seq);
+        flow.pending_since = None;
+        flow.next_beat = Instant::now() + self.config.heartbeat;
+        Ok(())
+    }
+
+    async fn control(&mut self, c: Control, sink: &mut Sink, flow: &mut Flow) -> Result<(), Stop> {
+        let deadline = Instant::now() + self.config.max_lag;
+        let reply = match c {
+            Control::Ack(seq) => match flow.sent_last {
+                Some(sent) if seq <= sent => {
+                    flow.acked = Some(flow.acked.map_or(seq, |a| a.max(seq)));
+                    None
+                }
+                _ => Some(Event::Error {
+                    detail: format!(
+                        "ack {seq} is past the last setpoint sent ({})",
+                        flow.sent_last.map_or("none".into(), |s| s.to_string())
+                    ),
+                }),
+            },
+            Control::Hold => {
+                flow.held = true;
+                Some(Event::Held {
+                    seq: flow.sent_last,
+                })
+            }
+            Control::Resume if flow.held => {
+                flow.held = false;
+                flow.anchor = None;
+                flow.pending_since = None;
+                Some(Event::Resumed {
+                    seq: flow.sent_last,
+                })
+            }
+            Control::Resume => Some(Event::Error {
+                detail: "resume without hold".into(),
+            }),
+            Control::Stop => {
+                return Err(Stop::Abort(
+                    AbortReason::Stopped,
+                    "the client sent stop".into(),
+                ));
+            }
+            Control::Invalid(detail) => Some(Event::Error { detail }),
+        };
+        match reply {
+            Some(ev) => send(sink, &ev, deadline).await,
+            None => Ok(()),
+        }
+    }
+
+    fn feed(&mut self, f: Option<Feed>) -> Result<(), Stop> {
+        let Source::Live {
+            samples, finished, ..
+        } = &mut self.source
+        else {
+            return Ok(());
+        };
+        match f {
+            Some(Feed::Sample(v)) => {
+                let (joints, limit) = v.split_at(v.len() / 2);
+                samples.push(joints, limit);
+                Ok(())
+            }
+            Some(Feed::Done(Ok(()))) => {
+                *finished = true;
+                Ok(())
+            }
+            Some(Feed::Done(Err(detail))) => Err(Stop::Abort(AbortReason::PlanFailed, detail)),
+            None if *finished => Ok(()),
+            None => Err(Stop::Abort(
+                AbortReason::PlanFailed,
+                "the plan stopped without a result".into(),
+            )),
+        }
+    }
+}
+
+async fn send(sink: &mut Sink, event: &Event, deadline: Instant) -> Result<(), Stop> {
+    sink.send(event, deadline).await.map_err(|e| match e {
+        SendError::Gone => Stop::Gone,
+        SendError::Stalled => Stop::Abort(
+            AbortReason::TooSlow,
+            "the consumer did not take events within the lag bound".into(),
+        ),
+    })
+}
+
+async fn recv_control(controls: &mut Option<mpsc::Receiver<Control>>) -> Option<Control> {
+    match controls {
+        Some(rx) => rx.recv().await,
+        None => std::future::pending().await,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::http::stream::event::{Encoding, Units};
+    use crate::setpoints::{Grid, Guard};
+    use crate::trajectory::Header;
+    use nalgebra::Vector3;
+    use serde_json::Value;
+    use tokio::sync::Semaphore;
+
+    /// One joint at 0.5 rad/s (limit 1 rad/s), Ts = 0.1 s, 11 samples; from sample
+    /// `jump` on, a fault adds 0.5 rad: a step the limit does not allow.
+    fn trajectory(jump: usize) -> Arc<Trajectory> {
+        let mut t = Trajectory::with_capacity(
+            Header {
+                robot: "test".into(),
+                joint_names: vec!["J1".into()],
+                algorithm: "bas",
+                seed: 0,
+                sample_interval: 0.1,
+                joint_limits: vec![[-5.0, 5.0]],
+            },
+            11,
+        );
+        for k in 0..11 {
+            let q = 0.05 * k as f64 + if k >= jump { 0.5 } else { 0.0 };
+            t.push(&[q], Vector3::zeros(), Vector3::zeros(), &[1.0], false);
+        }
+        Arc::new(t)
+    }
+
+    fn options(pace: Pace, lead_ms: u64) -> StreamOptions {
+        StreamOptions {
+            interval: None,
+            batch: 1,
+            pace,
+            lead: Duration::from_millis(lead_ms),
+            window: u64::MAX,
+            after: None,
+        }
+    }
+
+    fn stream(source: Source, grid: Grid, options: StreamOptions) -> Stream {
+        Stream {
+            cursor: Cursor::new(grid, Guard::new(vec![[-5.0, 5.0]]), None),
+            source,
+            header: StreamHeader {
+                plan_id: "p".into(),
+                robot: "test".into(),
+                joint_names: vec!["J1".into()],
+                units: Units {
+                    t: "s",
+                    joints: "rad",
+                    velocities: "rad/s",
+                },
+                interval: grid.interval(),
+                sample_interval: 0.1,
+                setpoints: grid.len(),
+                first_seq: 0,
+                batch: 1,
+                pace: options.pace,
+                lead: options.lead.as_secs_f64(),
+                window: None,
+            },
+            options,
+            config: StreamConfig::default(),
+            metrics: Arc::new(Metrics::default()),
+            slot: Arc::new(Semaphore::new(1))
+                .try_acquire_owned()
+                .expect("slot"),
+        }
+    }
+
+    /// Runs `stream` into an NDJSON body and returns its events.
+    async fn events(stream: Stream) -> Vec<Value> {
+        let (tx, mut rx) = mpsc::channel(64);
+        let (_shutdown_tx, shutdown) = watch::channel(false);
+        let io = Io {
+            sink: Sink::Body {
+                tx,
+                encoding: Encoding::Ndjson,
+            },
+            controls: None,
+            shutdown,
+        };
+        let run = tokio::spawn(stream.run(io));
+        let mut out = Vec::new();
+        while let Some(bytes) = rx.recv().await {
+            out.push(serde_json::from_slice(&bytes).expect("JSON line"));
+        }
+        run.await.expect("driver");
+        out
+    }
+
+    #[tokio::test]
+    async fn an_injected_fault_aborts_before_the_bad_setpoint_is_sent() {
+        let traj = trajectory(6);
+        let grid = Grid::new(0.1, 11, 0.1);
+        let evs = events(stream(Source::Stored(traj), grid, options(Pace::Asap, 100))).await;
+        let sent: Vec<u64> = evs
+            .iter()
+            .filter(|e| e["type"] == "setpoints")
+            .map(|e| e["seq"].as_u64().expect("seq"))
+            .collect();
+        assert_eq!(sent, vec![0, 1, 2, 3, 4, 5]);
+        let last = evs.last().expect("abort");
+        assert_eq!(last["type"], "abort");
+        assert_eq!(last["reason"], "limit");
+        assert_eq!(last["seq"], 5);
+        assert!(
+            last["detail"]
+                .as_str()
+                .expect("detail")
+                .contains("setpoint 6")
+        );
+    }
+
+    #[tokio::test]
+    async fn a_plan_behind_real_time_aborts_as_late() {
+        let (feed_tx, feed) = mpsc::unbounded_channel();
+        // Sample 0 only; the solve then never delivers another one.
+        feed_tx.send(Feed::Sample(vec![0.0, 1.0])).expect("feed");
+        let idle = tokio::spawn(std::future::pending::<()>());
+        let source = Source::Live {
+            samples: GrowingSamples::new(0.1, 1),
+            feed,
+            finished: false,
+            _solve: AbortOnDrop(idle),
+        };
+        let grid = Grid::new(0.1, 11, 0.1);
+        let evs = events(stream(source, grid, options(Pace::Realtime, 20))).await;
+        assert_eq!(evs[1]["type"], "setpoints");
+        assert_eq!(evs[1]["seq"], 0);
+        let last = evs.last().expect("abort");
+        assert_eq!(last["reason"], "late", "{last}");
+        assert!(
+            last["detail"]
+                .as_str()
+                .expect("detail")
+                .contains("behind real time")
+        );
+        drop(feed_tx);
+    }
+}
