@@ -370,7 +370,8 @@ fn serve(args: &ServeArgs, library: RobotLibrary) -> Result<(), String> {
             tracing::warn!("no token configured (--token / BASPLAN_TOKEN): /v1 is open to anyone who can reach {addr}");
         }
         tracing::info!(%addr, workers = config.workers, robots = ?library.ids(), "basplan listening");
-        let state = http::AppState::new(config, library);
+        let state = http::AppState::new(config, library)
+            .map_err(|e| format!("cannot start the stream pacer: {e}"))?;
         http::serve(listener, state, http::shutdown_signal())
             .await
             .map_err(|e| e.to_string())

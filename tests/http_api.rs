@@ -388,7 +388,13 @@ fn every_error_class_is_a_problem() {
     let resp = c.get(server.url("/v1/nothing")).send().expect("GET");
     problem(resp, StatusCode::NOT_FOUND);
     let resp = c.delete(server.url("/v1/plans")).send().expect("DELETE");
-    assert_eq!(resp.headers()["allow"], "POST");
+    let mut allow: Vec<&str> = resp.headers()["allow"]
+        .to_str()
+        .expect("allow")
+        .split(',')
+        .collect();
+    allow.sort_unstable();
+    assert_eq!(allow, ["GET", "HEAD", "POST"]);
     problem(resp, StatusCode::METHOD_NOT_ALLOWED);
     let resp = c
         .post(server.url("/v1/plans"))

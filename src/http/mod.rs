@@ -103,13 +103,15 @@ pub struct AppState {
     openapi_json: axum::body::Bytes,
     shutdown: watch::Sender<bool>,
     streams: Arc<Semaphore>,
+    pacer: stream::pacer::Pacer,
 }
 
 impl AppState {
-    /// State for `config` over `library`.
-    pub fn new(config: Config, library: RobotLibrary) -> Self {
+    /// State for `config` over `library`; fails only if the stream pacer thread cannot
+    /// be started.
+    pub fn new(config: Config, library: RobotLibrary) -> std::io::Result<Self> {
         let metrics = Arc::new(metrics::Metrics::default());
-        Self {
+        Ok(Self {
             pool: Arc::new(pool::SolvePool::new(
                 config.workers,
                 config.solve_timeout,
@@ -122,7 +124,8 @@ impl AppState {
             streams: Arc::new(Semaphore::new(config.streams.max_streams)),
             config: Arc::new(config),
             shutdown: watch::Sender::new(false),
-        }
+            pacer: stream::pacer::Pacer::start()?,
+        })
     }
 
     fn is_shutting_down(&self) -> bool {
@@ -136,7 +139,10 @@ fn routes(
     guard: impl FnOnce(OpenApiRouter<AppState>) -> OpenApiRouter<AppState>,
 ) -> OpenApiRouter<AppState> {
     let v1 = OpenApiRouter::new()
-        .routes(routes!(routes::plans::create_plan))
+        .routes(routes!(
+            routes::plans::create_plan,
+            routes::plans::list_plans
+        ))
         .routes(routes!(routes::plans::get_plan))
         .routes(routes!(routes::streams::stream_plan))
         .routes(routes!(routes::streams::stream_plan_ws))
@@ -182,6 +188,7 @@ pub fn app(state: AppState) -> Router {
     let config = state.config.clone();
     let mut router = api
         .merge(routes::docs::router())
+        .merge(routes::dashboard::router())
         .fallback(problem::no_route)
         .method_not_allowed_fallback(problem::wrong_method)
         .layer(axum::middleware::from_fn_with_state(

@@ -183,6 +183,15 @@ impl IntoResponses for ReadPlanErrors {
     }
 }
 
+/// Errors of a list that needs no input.
+pub struct ListErrors;
+
+impl IntoResponses for ListErrors {
+    fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+        problems(&[UNAUTHORIZED])
+    }
+}
+
 /// Errors of the robot routes.
 pub struct RobotErrors;
 

@@ -75,6 +75,19 @@ impl PlanStore {
         self.inner.lock().ok()?.plans.get(id).cloned()
     }
 
+    /// The stored plans, newest first, with their ids.
+    pub fn list(&self) -> Vec<(String, Arc<Trajectory>)> {
+        let Ok(inner) = self.inner.lock() else {
+            return Vec::new();
+        };
+        inner
+            .order
+            .iter()
+            .rev()
+            .filter_map(|(id, _)| Some((id.clone(), inner.plans.get(id)?.clone())))
+            .collect()
+    }
+
     /// (plans, bytes) held now.
     pub fn usage(&self) -> (usize, usize) {
         self.inner

@@ -32,7 +32,8 @@ impl Server {
                 ready_tx
                     .send(listener.local_addr().expect("addr"))
                     .expect("send");
-                let state = http::AppState::new(config, RobotLibrary::built_in().expect("library"));
+                let state = http::AppState::new(config, RobotLibrary::built_in().expect("library"))
+                    .expect("state");
                 http::serve(listener, state, async {
                     let _ = stopped.await;
                 })

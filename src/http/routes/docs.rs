@@ -35,7 +35,7 @@ async fn openapi_json(State(st): State<AppState>) -> Response {
         .into_response()
 }
 
-async fn asset(content_type: &'static str, body: &'static str) -> Response {
+pub(crate) async fn asset(content_type: &'static str, body: &'static str) -> Response {
     (
         [
             (header::CONTENT_TYPE, content_type),

@@ -1,6 +1,7 @@
 //! Handlers, one module per resource; each only translates between HTTP and the library.
 
 pub mod comparisons;
+pub mod dashboard;
 pub mod docs;
 pub mod ops;
 pub mod plans;

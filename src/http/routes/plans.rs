@@ -3,10 +3,11 @@
 use crate::http::AppState;
 use crate::http::extract::Body;
 use crate::http::negotiate::Format;
-use crate::http::openapi::{PlanDoc, PlanErrors, ReadPlanErrors};
+use crate::http::openapi::{ListErrors, PlanDoc, PlanErrors, ReadPlanErrors};
 use crate::http::problem::Problem;
 use crate::task::PlanRequest;
 use crate::trajectory::Trajectory;
+use axum::Json;
 use axum::extract::{Path, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
@@ -63,6 +64,51 @@ pub async fn create_plan(
         }
     }
     Ok(resp)
+}
+
+/// One stored plan in the list.
+#[derive(Serialize, utoipa::ToSchema)]
+pub struct PlanEntry {
+    /// Plan id.
+    id: String,
+    /// Robot id.
+    robot: String,
+    /// Algorithm.
+    algorithm: &'static str,
+    /// Samples.
+    samples: usize,
+    /// Duration (s).
+    duration: f64,
+    /// Largest position error (m).
+    max_error: f64,
+}
+
+/// List the stored plans, newest first.
+#[utoipa::path(
+    get,
+    path = "/plans",
+    tag = "plans",
+    responses(
+        (status = 200, description = "The stored plans, newest first", body = Vec<PlanEntry>),
+        ListErrors
+    ),
+    security((), ("bearer" = []))
+)]
+pub async fn list_plans(State(st): State<AppState>) -> Json<Vec<PlanEntry>> {
+    Json(
+        st.store
+            .list()
+            .into_iter()
+            .map(|(id, t)| PlanEntry {
+                id,
+                robot: t.robot().to_owned(),
+                algorithm: t.algorithm(),
+                samples: t.len(),
+                duration: t.t(t.len().saturating_sub(1)),
+                max_error: t.summary().max_error,
+            })
+            .collect(),
+    )
 }
 
 /// Read a stored plan.

@@ -139,6 +139,7 @@ pub async fn create_stream(
         config: config.clone(),
         metrics: st.metrics.clone(),
         slot,
+        pacer: st.pacer.clone(),
     };
     let mut resp = body_response(&st, stream, encoding, StatusCode::CREATED);
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/plans/{id}")) {
@@ -338,6 +339,7 @@ fn stored_stream(
         config: st.config.streams.clone(),
         metrics: st.metrics.clone(),
         slot,
+        pacer: st.pacer.clone(),
     })
 }
 

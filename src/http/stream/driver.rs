@@ -8,6 +8,7 @@
 //! `stop`, or a plan that failed.
 
 use super::event::{AbortReason, Event, StreamHeader};
+use super::pacer::Pacer;
 use super::sink::{SendError, Sink};
 use super::{Pace, StreamConfig, StreamOptions};
 use crate::Trajectory;
@@ -164,6 +165,8 @@ pub struct Stream {
     pub metrics: Arc<Metrics>,
     /// This stream's place among the open streams; freed when it ends.
     pub slot: OwnedSemaphorePermit,
+    /// Precise wake-ups for send times.
+    pub pacer: Pacer,
 }
 
 fn secs(s: f64) -> Duration {
@@ -218,6 +221,13 @@ impl Stream {
     ) -> Result<(), Stop> {
         let lag = self.config.max_lag;
         let first_of_connection = self.cursor.next_seq();
+        // A stored plan's stream starts with its header; a live one with its first batch.
+        let first_last =
+            (first_of_connection + self.options.batch - 1).min(self.cursor.grid().last_seq());
+        if self.source.is_ready(&self.cursor, first_last) {
+            let t0 = self.cursor.grid().time(first_of_connection);
+            flow.anchor = Some((Instant::now(), t0));
+        }
         send(
             sink,
             &Event::Header(self.header.clone()),
@@ -298,7 +308,7 @@ impl Stream {
                 () = sink.closed() => Wake::Gone,
                 c = recv_control(controls) => Wake::Control(c),
                 f = self.source.recv(), if !ready => Wake::Feed(f),
-                () = sleep_until(wake_at.unwrap_or(now)), if wake_at.is_some() => Wake::Timer,
+                () = self.pacer.sleep_until(wake_at.unwrap_or(now).into_std()), if wake_at.is_some() => Wake::Timer,
                 () = sleep_until(flow.next_beat) => Wake::Beat,
             };
             match wake {
@@ -513,6 +523,7 @@ mod tests {
             slot: Arc::new(Semaphore::new(1))
                 .try_acquire_owned()
                 .expect("slot"),
+            pacer: Pacer::start().expect("pacer"),
         }
     }
 

@@ -9,6 +9,7 @@
 
 pub(crate) mod driver;
 pub(crate) mod event;
+pub(crate) mod pacer;
 pub(crate) mod sink;
 
 use crate::setpoints::Grid;

@@ -1,0 +1,365 @@
+// basplan dashboard: plan a request, plot the plan (the paper's Figs. 2-8: path, error,
+// joint angles, joint velocities against their limits), list stored plans, and watch a
+// live stream. Talks only to this server's own API; uPlot is vendored (assets/uplot).
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const COLORS = ["#1f6feb", "#d1242f", "#1a7f37", "#8250df", "#bf8700", "#0598bc", "#cf222e", "#57606a"];
+const state = { plan: null, charts: {}, live: null, presets: {} };
+window.basplan = state;
+
+/** Request headers, with the bearer token if one was typed. */
+function headers(extra) {
+  const h = Object.assign({}, extra);
+  const token = $("token").value.trim();
+  if (token) h.Authorization = "Bearer " + token;
+  return h;
+}
+
+/** A problem+json (or any failed answer) as an Error carrying the problem. */
+async function failure(resp) {
+  let problem;
+  try {
+    problem = await resp.json();
+  } catch (_) {
+    problem = { status: resp.status, title: resp.statusText, detail: "" };
+  }
+  const err = new Error(problem.detail || problem.title);
+  err.problem = problem;
+  return err;
+}
+
+async function api(method, path, body) {
+  const init = { method, headers: headers({ Accept: "application/json" }) };
+  if (body !== undefined) {
+    init.headers["Content-Type"] = "application/json";
+    init.body = body;
+  }
+  const resp = await fetch(path, init);
+  if (!resp.ok) throw await failure(resp);
+  return resp.json();
+}
+
+function showProblem(problem) {
+  const box = $("problem");
+  box.replaceChildren();
+  if (!problem) {
+    box.hidden = true;
+    return;
+  }
+  const head = document.createElement("b");
+  head.textContent = `${problem.status || ""} ${problem.title || "Error"}`;
+  box.append(head, document.createTextNode("\n" + (problem.detail || "")));
+  for (const e of problem.errors || []) {
+    const line = document.createElement("div");
+    line.className = "mono field-error";
+    line.dataset.pointer = e.pointer;
+    line.textContent = `${e.pointer}: ${e.message}`;
+    box.append(line);
+  }
+  box.hidden = false;
+}
+
+// ---- the request editor -------------------------------------------------------------
+
+async function loadPresets() {
+  for (const name of ["case1", "case2"]) {
+    const resp = await fetch(`/dashboard/examples/${name}.json`);
+    state.presets[name] = await resp.text();
+  }
+  $("request").value = state.presets[$("preset").value];
+}
+
+async function planRequest() {
+  showProblem(null);
+  let body;
+  try {
+    body = JSON.stringify(JSON.parse($("request").value));
+  } catch (e) {
+    showProblem({ title: "Not JSON", detail: "The request is not valid JSON: " + e.message });
+    return;
+  }
+  $("plan").disabled = true;
+  try {
+    const plan = await api("POST", "/v1/plans", body);
+    render(plan);
+    refreshPlans();
+  } catch (e) {
+    showProblem(e.problem || { title: "Request failed", detail: e.message });
+  } finally {
+    $("plan").disabled = false;
+  }
+}
+
+// ---- stored plans -------------------------------------------------------------------
+
+async function refreshPlans() {
+  let list;
+  try {
+    list = await api("GET", "/v1/plans");
+  } catch (e) {
+    showProblem(e.problem || { title: "Could not list plans", detail: e.message });
+    return;
+  }
+  const body = $("plans").tBodies[0];
+  body.replaceChildren();
+  for (const p of list) {
+    const tr = body.insertRow();
+    tr.dataset.id = p.id;
+    for (const v of [p.id.slice(0, 12) + "…", p.robot, p.algorithm, p.samples, p.max_error.toExponential(3)]) {
+      tr.insertCell().textContent = v;
+    }
+    const open = document.createElement("button");
+    open.className = "small";
+    open.textContent = "Open";
+    open.onclick = async () => {
+      try {
+        render(await api("GET", `/v1/plans/${p.id}`));
+      } catch (e) {
+        showProblem(e.problem || { title: "Could not open", detail: e.message });
+      }
+    };
+    tr.insertCell().append(open);
+  }
+}
+
+// ---- plots --------------------------------------------------------------------------
+
+const SUMMARY = [
+  ["max_error", "max position error (m)", (s) => s.max_error],
+  ["steady_max_error", "steady-state max error (m)", (s) => s.steady_state.max_error],
+  ["steady_from", "steady state from (s)", (s) => s.steady_state.from_t],
+  ["mean_error", "mean position error (m)", (s) => s.mean_error],
+  ["max_velocity_ratio", "max |velocity| / limit", (s) => s.max_velocity_ratio],
+  ["velocity_violations", "velocity-limit violations", (s) => s.velocity_violations],
+  ["flagged_samples", "samples outside the error band", (s) => s.flagged_samples],
+  ["rms_joint_acceleration", "RMS joint acceleration (rad/s²)", (s) => s.rms_joint_acceleration],
+  ["fk_evaluations", "FK evaluations", (s) => s.fk_evaluations],
+  ["solve_ms", "solve time (ms)", (s) => s.solve_ms],
+];
+
+function format(v) {
+  if (!Number.isFinite(v)) return String(v);
+  if (Number.isInteger(v)) return v.toLocaleString("en");
+  return Math.abs(v) < 1e-2 ? v.toExponential(3) : v.toPrecision(4);
+}
+
+function renderSummary(plan) {
+  const body = $("summary").tBodies[0];
+  body.replaceChildren();
+  const rows = [["robot", "robot", plan.robot], ["algorithm", "algorithm", plan.algorithm],
+    ["samples", "samples", plan.samples.length]];
+  for (const [field, label, get] of SUMMARY) rows.push([field, label, get(plan.summary)]);
+  for (const [field, label, value] of rows) {
+    const tr = body.insertRow();
+    tr.insertCell().textContent = label;
+    const td = tr.insertCell();
+    td.dataset.field = field;
+    td.dataset.value = String(value);
+    td.textContent = typeof value === "number" ? format(value) : value;
+  }
+  for (const w of plan.warnings || []) {
+    const tr = body.insertRow();
+    tr.insertCell().textContent = "warning";
+    tr.insertCell().textContent = w;
+  }
+}
+
+/** Target (dashed) and achieved (solid) path projected on axes (ax, ay). */
+function drawPath(canvas, samples, ax, ay, names) {
+  const ctx = canvas.getContext("2d");
+  const W = canvas.width, H = canvas.height, pad = 48;
+  ctx.clearRect(0, 0, W, H);
+  const pts = samples.flatMap((s) => [s.target, s.position]);
+  let [x0, x1, y0, y1] = [Infinity, -Infinity, Infinity, -Infinity];
+  for (const p of pts) {
+    x0 = Math.min(x0, p[ax]); x1 = Math.max(x1, p[ax]);
+    y0 = Math.min(y0, p[ay]); y1 = Math.max(y1, p[ay]);
+  }
+  const span = Math.max(x1 - x0, y1 - y0, 1e-6);
+  const cx = (x0 + x1) / 2, cy = (y0 + y1) / 2, half = span / 2 * 1.08;
+  const scale = Math.min(W - 2 * pad, H - 2 * pad) / (2 * half);
+  const px = (v) => W / 2 + (v - cx) * scale;
+  const py = (v) => H / 2 - (v - cy) * scale;
+  ctx.strokeStyle = "#c9d0da"; ctx.fillStyle = "#5b6475"; ctx.font = "11px system-ui";
+  ctx.strokeRect(pad / 2, pad / 2, W - pad, H - pad);
+  ctx.fillText(`${names[0]} (m): ${format(cx - half)} … ${format(cx + half)}`, pad / 2, H - 6);
+  ctx.save(); ctx.translate(12, H - pad / 2); ctx.rotate(-Math.PI / 2);
+  ctx.fillText(`${names[1]} (m): ${format(cy - half)} … ${format(cy + half)}`, 0, 0); ctx.restore();
+  const line = (key, color, dash) => {
+    ctx.beginPath(); ctx.setLineDash(dash); ctx.strokeStyle = color; ctx.lineWidth = 1.5;
+    samples.forEach((s, i) => (i ? ctx.lineTo : ctx.moveTo).call(ctx, px(s[key][ax]), py(s[key][ay])));
+    ctx.stroke(); ctx.setLineDash([]);
+  };
+  line("target", "#8c959f", [6, 4]);
+  line("position", COLORS[0], []);
+}
+
+function chart(id, series, data, scales, yLabel, yValues) {
+  if (state.charts[id]) state.charts[id].destroy();
+  const el = $(id);
+  const opts = {
+    width: Math.max(el.clientWidth || 0, 320), height: 240,
+    scales: Object.assign({ x: { time: false } }, scales || {}),
+    series: [{ label: "t (s)" }].concat(series),
+    axes: [{ label: "t (s)" }, Object.assign({ label: yLabel, size: 70 }, yValues ? { values: yValues } : {})],
+    legend: { live: true },
+  };
+  state.charts[id] = new uPlot(opts, data, el);
+  return state.charts[id];
+}
+
+function renderVelocity(plan) {
+  const i = Number($("velocity-joint").value || 0);
+  const t = plan.samples.map((s) => s.t);
+  const v = plan.samples.map((s) => s.velocities[i]);
+  const lim = plan.samples.map((s) => s.velocity_limit[i]);
+  chart("chart-velocity", [
+    { label: `${plan.joint_names[i]} velocity`, stroke: COLORS[0] },
+    { label: "+limit", stroke: "#d1242f", dash: [6, 4] },
+    { label: "−limit", stroke: "#d1242f", dash: [6, 4] },
+  ], [t, v, lim, lim.map((x) => -x)], null, "rad/s");
+}
+
+function render(plan) {
+  state.plan = plan;
+  $("plan-id").textContent = plan.id || "(not stored)";
+  $("plan-id").dataset.id = plan.id || "";
+  renderSummary(plan);
+  drawPath($("path-xy"), plan.samples, 0, 1, ["X", "Y"]);
+  drawPath($("path-xz"), plan.samples, 0, 2, ["X", "Z"]);
+  const t = plan.samples.map((s) => s.t);
+  // A log scale has no zero: an exact hit is drawn as a gap.
+  const err = plan.samples.map((s) => (s.error > 0 ? s.error : null));
+  const exp = (u, vals) => vals.map((v) => (v == null ? "" : v.toExponential(0)));
+  chart("chart-error", [{ label: "error", stroke: COLORS[1] }], [t, err], { y: { distr: 3 } }, "m", exp);
+  chart("chart-joints", plan.joint_names.map((n, i) => ({ label: n, stroke: COLORS[i % COLORS.length] })),
+    [t].concat(plan.joint_names.map((_, i) => plan.samples.map((s) => s.joints[i]))), null, "rad");
+  const sel = $("velocity-joint");
+  sel.replaceChildren(...plan.joint_names.map((n, i) => new Option(n, String(i))));
+  renderVelocity(plan);
+  $("stream-stored").disabled = !plan.id;
+}
+
+// ---- live streams -------------------------------------------------------------------
+
+function liveChart(names) {
+  state.live.t = [];
+  state.live.q = names.map(() => []);
+  chart("chart-live", names.map((n, i) => ({ label: n, stroke: COLORS[i % COLORS.length] })),
+    [[]].concat(names.map(() => [])), null, "rad");
+}
+
+function setLive(field, value) {
+  $(field).textContent = value;
+}
+
+function onEvent(ev) {
+  const live = state.live;
+  const now = performance.now();
+  if (ev.type === "header") {
+    live.start = now; live.lead = ev.lead; live.total = ev.setpoints;
+    live.count = 0; live.late = 0;
+    setLive("live-state", "streaming");
+    liveChart(ev.joint_names);
+    return;
+  }
+  const batch = ev.type === "setpoints" ? ev.setpoints : ev.type === "end" ? [ev.setpoint] : [];
+  for (const sp of batch) {
+    live.count += 1;
+    live.last = sp;
+    if (now > live.start + (live.lead + sp.t) * 1000) live.late += 1;
+    live.t.push(sp.t);
+    sp.joints.forEach((q, i) => live.q[i].push(q));
+  }
+  if (ev.type === "end") setLive("live-state", "ended at rest");
+  if (ev.type === "abort") {
+    setLive("live-state", "aborted");
+    setLive("live-abort", `${ev.reason}: ${ev.detail}`);
+  }
+}
+
+function paintLive() {
+  const live = state.live;
+  if (!live) return;
+  if (live.last) {
+    setLive("live-count", live.count);
+    setLive("live-seq", `${live.last.seq} / ${live.total - 1}`);
+    const ahead = live.start + (live.lead + live.last.t) * 1000 - performance.now();
+    setLive("live-lead-now", ahead.toFixed(1));
+    setLive("live-late", live.late);
+    const c = state.charts["chart-live"];
+    if (c && live.drawn !== live.count) {
+      c.setData([live.t].concat(live.q));
+      live.drawn = live.count;
+    }
+  }
+  if (!live.done) requestAnimationFrame(paintLive);
+}
+
+async function startStream(kind) {
+  if (state.live && !state.live.done) state.live.controller.abort();
+  const interval = $("live-interval").value, lead = $("live-lead").value;
+  const pace = $("live-pace").value;
+  const query = `interval=${encodeURIComponent(interval)}&lead=${encodeURIComponent(lead)}&pace=${pace}`;
+  const controller = new AbortController();
+  state.live = { controller, done: false, count: 0, late: 0, total: 0 };
+  for (const [f, v] of [["live-state", "connecting"], ["live-count", "0"], ["live-seq", "–"],
+    ["live-lead-now", "–"], ["live-late", "0"], ["live-abort", "–"]]) setLive(f, v);
+  $("stream-stop").disabled = false;
+  const init = { signal: controller.signal, headers: headers({ Accept: "application/x-ndjson" }) };
+  let path;
+  if (kind === "stored") {
+    path = `/v1/plans/${state.plan.id}/stream?${query}`;
+  } else {
+    path = `/v1/streams?${query}`;
+    init.method = "POST";
+    init.headers["Content-Type"] = "application/json";
+    init.body = $("request").value;
+  }
+  requestAnimationFrame(paintLive);
+  try {
+    const resp = await fetch(path, init);
+    if (!resp.ok) throw await failure(resp);
+    const reader = resp.body.getReader();
+    const decoder = new TextDecoder();
+    let text = "";
+    for (;;) {
+      const { value, done } = await reader.read();
+      if (done) break;
+      text += decoder.decode(value, { stream: true });
+      let nl;
+      while ((nl = text.indexOf("\n")) >= 0) {
+        const line = text.slice(0, nl);
+        text = text.slice(nl + 1);
+        if (line) onEvent(JSON.parse(line));
+      }
+    }
+    if (kind === "live") refreshPlans();
+  } catch (e) {
+    if (e.name === "AbortError") {
+      setLive("live-state", "stopped here");
+    } else {
+      setLive("live-state", "failed");
+      showProblem(e.problem || { title: "Stream failed", detail: e.message });
+    }
+  } finally {
+    state.live.done = true;
+    paintLive();
+    $("stream-stop").disabled = true;
+  }
+}
+
+// ---- wiring -------------------------------------------------------------------------
+
+$("token").value = localStorage.getItem("basplan-token") || "";
+$("token").addEventListener("change", () => localStorage.setItem("basplan-token", $("token").value));
+$("preset").addEventListener("change", () => { $("request").value = state.presets[$("preset").value]; });
+$("plan").addEventListener("click", planRequest);
+$("refresh").addEventListener("click", refreshPlans);
+$("velocity-joint").addEventListener("change", () => state.plan && renderVelocity(state.plan));
+$("stream-stored").addEventListener("click", () => startStream("stored"));
+$("stream-live").addEventListener("click", () => startStream("live"));
+$("stream-stop").addEventListener("click", () => state.live && state.live.controller.abort());
+window.addEventListener("resize", () => state.plan && render(state.plan));
+loadPresets().then(refreshPlans);

@@ -1,0 +1,116 @@
+// The dashboard in headless Chromium, driven by Playwright (playwright-core, with
+// Debian's /usr/bin/chromium). Usage: node dashboard.mjs BASE_URL SCREENSHOT_PATH.
+// Exits non-zero with a message on the first failed check.
+import { chromium } from "playwright-core";
+
+const [base, screenshot] = process.argv.slice(2);
+const fail = (msg) => {
+  console.error("FAIL: " + msg);
+  process.exitCode = 1;
+  throw new Error(msg);
+};
+const check = (cond, msg) => cond || fail(msg);
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync"],
+});
+const problems = [];
+// Set while a step provokes an error on purpose: Chromium logs the 422 of the bad request.
+let expected = null;
+try {
+  const page = await browser.newPage({ viewport: { width: 1600, height: 1400 } });
+  page.on("console", (m) => {
+    if (m.type() === "error" && !(expected && m.text().includes(expected))) problems.push("console: " + m.text());
+  });
+  page.on("pageerror", (e) => problems.push("page error: " + e.message));
+  page.on("requestfailed", (r) => {
+    // The stream the test stops on purpose ends as an aborted request.
+    const stopped = r.url().includes("/stream?") && r.failure()?.errorText === "net::ERR_ABORTED";
+    if (!stopped) problems.push("request failed: " + r.url() + " " + r.failure()?.errorText);
+  });
+  await page.goto(base + "/");
+  await page.waitForFunction(() => document.getElementById("request").value.includes("kuka-iiwa7-r800"));
+
+  // A bad request shows the problem+json, naming the field.
+  const good = await page.inputValue("#request");
+  const bad = JSON.parse(good);
+  bad.duration = -1;
+  await page.fill("#request", JSON.stringify(bad));
+  expected = "status of 422";
+  await page.click("#plan");
+  await page.waitForSelector("#problem:not([hidden]) .field-error");
+  expected = null;
+  const pointer = await page.getAttribute("#problem .field-error", "data-pointer");
+  check(pointer === "/duration", `the problem names /duration, not ${pointer}`);
+
+  // The paper's KUKA case: plan, wait for the plots, compare with the JSON.
+  await page.fill("#request", good);
+  await page.click("#plan");
+  await page.waitForSelector("#problem[hidden]", { state: "attached" });
+  await page.waitForFunction(() => window.basplan.plan && window.basplan.charts["chart-velocity"]);
+  const id = await page.getAttribute("#plan-id", "data-id");
+  check(/^[0-9a-f]{32}$/.test(id), `a stored plan id, got ${id}`);
+  const plan = await page.evaluate(async (id) => (await fetch(`/v1/plans/${id}`)).json(), id);
+  const shown = await page.$$eval("#summary td[data-field]", (tds) =>
+    Object.fromEntries(tds.map((td) => [td.dataset.field, td.dataset.value])));
+  const s = plan.summary;
+  const expect = {
+    max_error: s.max_error, steady_max_error: s.steady_state.max_error, mean_error: s.mean_error,
+    max_velocity_ratio: s.max_velocity_ratio, velocity_violations: s.velocity_violations,
+    flagged_samples: s.flagged_samples, fk_evaluations: s.fk_evaluations, solve_ms: s.solve_ms,
+    samples: plan.samples.length,
+  };
+  for (const [k, v] of Object.entries(expect)) {
+    check(Number(shown[k]) === v, `summary ${k}: the page shows ${shown[k]}, the plan has ${v}`);
+  }
+  check(s.velocity_violations === 0, "no velocity violations");
+  const lengths = await page.evaluate(() =>
+    Object.fromEntries(Object.entries(window.basplan.charts).map(([k, c]) => [k, c.data[0].length])));
+  for (const k of ["chart-error", "chart-joints", "chart-velocity"]) {
+    check(lengths[k] === plan.samples.length, `${k} plots ${lengths[k]} of ${plan.samples.length} samples`);
+  }
+  // The velocity plot's envelope is the plan's own limit in force.
+  const env = await page.evaluate(() => window.basplan.charts["chart-velocity"].data[2]);
+  check(env.every((v, k) => v === plan.samples[k].velocity_limit[0]), "the +limit envelope is the plan's");
+  // The path canvases were drawn on.
+  const inked = await page.evaluate(() => ["path-xy", "path-xz"].every((id) => {
+    const c = document.getElementById(id);
+    const px = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    for (let i = 3; i < px.length; i += 4) if (px[i] !== 0) return true;
+    return false;
+  }));
+  check(inked, "the path projections are drawn");
+
+  // The stored-plans list holds it.
+  await page.click("#refresh");
+  await page.waitForSelector(`#plans tr[data-id="${id}"]`);
+
+  // Live: stream the stored plan and watch setpoints arrive, then plan-as-you-stream.
+  await page.fill("#live-interval", "0.02");
+  await page.click("#stream-stored");
+  await page.waitForFunction(() => Number(document.getElementById("live-count").textContent) >= 25,
+    null, { timeout: 20000 });
+  const liveState = await page.textContent("#live-state");
+  check(liveState === "streaming", `live state is '${liveState}'`);
+  const lead = Number(await page.textContent("#live-lead-now"));
+  check(Number.isFinite(lead), `buffer lead shown (${lead})`);
+  await page.click("#stream-stop");
+  await page.waitForFunction(() => document.getElementById("live-state").textContent === "stopped here");
+  await page.fill("#live-interval", "0.2");
+  await page.selectOption("#live-pace", "asap");
+  await page.click("#stream-live");
+  await page.waitForFunction(() => document.getElementById("live-state").textContent === "ended at rest",
+    null, { timeout: 30000 }).catch(async () => fail("plan-as-you-stream did not end: state '" +
+      (await page.textContent("#live-state")) + "', abort '" + (await page.textContent("#live-abort")) +
+      "', problem '" + (await page.textContent("#problem")) + "'"));
+  const count = Number(await page.textContent("#live-count"));
+  check(count === plan.samples.length + 1, `plan-as-you-stream delivered ${count} setpoints`);
+  check((await page.textContent("#live-late")) === "0", "no late setpoints");
+  await page.screenshot({ path: screenshot, fullPage: true });
+  check(problems.length === 0, "browser reported: " + JSON.stringify(problems));
+  console.log(`ok: plan ${id}, ${plan.samples.length} samples, ${count} live setpoints; screenshot ${screenshot}`);
+} finally {
+  await browser.close();
+}
