@@ -243,10 +243,10 @@ fn realtime_pacing_sends_each_setpoint_lead_ahead_of_its_time() {
     let (id, _) = stored_plan(&server, &kuka(1.6));
     let resp = open(
         &server,
-        &format!("/v1/plans/{id}/stream?interval=0.02&lead=0.15"),
+        &format!("/v1/plans/{id}/stream?interval=0.02&lead=0.5"),
         &[],
     );
-    assert_eq!(assert_paced(resp, 0.15, 0.005), 82);
+    assert_eq!(assert_paced(resp, 0.5, 0.005), 82);
 }
 
 #[test]
@@ -265,11 +265,11 @@ fn a_slow_consumer_is_aborted_while_another_stream_keeps_time() {
         let resp = request(
             addr,
             "GET",
-            &format!("/v1/plans/{small}/stream?interval=0.02&lead=0.15"),
+            &format!("/v1/plans/{small}/stream?interval=0.02&lead=0.5"),
             &[],
             None,
         );
-        assert_paced(resp, 0.15, 0.005)
+        assert_paced(resp, 0.5, 0.005)
     });
     server.wait_until("the slow stream is aborted", |s| {
         s.metric_with("basplan_streams_ended_total", "how=\"too_slow\"") >= 1.0
