@@ -7,7 +7,8 @@
 FROM rust:1.89-bookworm AS build
 WORKDIR /src
 # Everything the manifest names (the bench targets too) and the files the binary embeds
-# (robots/, assets/swagger-ui/).
+# (robots/, assets/: Swagger UI, the dashboard and uPlot; examples/: the dashboard's
+# presets).
 COPY Cargo.toml Cargo.lock ./
 COPY src ./src
 COPY robots ./robots
