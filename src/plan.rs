@@ -65,7 +65,7 @@ pub fn plan_with(
             algorithm: task.solver.algorithm(),
             seed: task.seed,
             sample_interval: ts,
-            joint_limits: robot.joints().iter().map(|j| [j.min, j.max]).collect(),
+            joint_limits: robot.joint_limits(),
         },
         task.samples,
     );

@@ -479,6 +479,30 @@ where
     out
 }
 
+type Socket =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+/// Connects to `url` on a fresh runtime, reads the header, and runs `body` with both.
+fn with_socket<F, Fut>(url: &str, body: F)
+where
+    F: FnOnce(Socket, Value) -> Fut,
+    Fut: Future<Output = ()>,
+{
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        let (mut ws, _) = tokio_tungstenite::connect_async(url)
+            .await
+            .expect("connect");
+        let header = next_json(&mut ws, Duration::from_secs(10))
+            .await
+            .expect("header");
+        body(ws, header).await;
+    });
+}
+
 #[test]
 fn websocket_ack_window_hold_resume_and_stop() {
     // A lag bound well past the test's quiet periods: a full window is not a stall yet.
@@ -494,18 +518,8 @@ fn websocket_ack_window_hold_resume_and_stop() {
         "ws://{}/v1/plans/{id}/ws?pace=asap&interval=0.01&window=5",
         server.addr
     );
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .expect("runtime");
-    rt.block_on(async {
-        let (mut ws, _) = tokio_tungstenite::connect_async(&url)
-            .await
-            .expect("connect");
+    with_socket(&url, |mut ws, header| async move {
         let quiet = Duration::from_millis(300);
-        let header = next_json(&mut ws, Duration::from_secs(10))
-            .await
-            .expect("header");
         assert_eq!(header["type"], "header");
         assert_eq!(header["window"], 5);
         // The window: five setpoints, then nothing until an ack.
@@ -567,17 +581,7 @@ fn websocket_resumes_after_last_event_id_and_ends_at_rest() {
         "ws://{}/v1/plans/{id}/ws?pace=asap&last_event_id=2",
         server.addr
     );
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .expect("runtime");
-    rt.block_on(async {
-        let (mut ws, _) = tokio_tungstenite::connect_async(&url)
-            .await
-            .expect("connect");
-        let header = next_json(&mut ws, Duration::from_secs(10))
-            .await
-            .expect("header");
+    with_socket(&url, |mut ws, header| async move {
         assert_eq!(header["first_seq"], 3);
         assert_eq!(read_setpoints(&mut ws, 3).await, vec![3, 4, 5]);
         let end = next_json(&mut ws, Duration::from_secs(10))

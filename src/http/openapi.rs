@@ -77,13 +77,21 @@ pub struct PlanErrors;
 
 impl IntoResponses for PlanErrors {
     fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
-        plan_problems((406, "Accept allows neither application/json nor text/csv"))
+        plan_problems(
+            (406, "Accept allows neither application/json nor text/csv"),
+            (
+                503,
+                "Every solve worker is busy (with Retry-After), the solve passed the time \
+                 limit, or the server is shutting down",
+            ),
+        )
     }
 }
 
-/// The problems of a POSTed plan request, with the route's own 406.
+/// The problems of a POSTed plan request, with the route's own 406 and 503.
 fn plan_problems(
     not_acceptable: (u16, &str),
+    unavailable: (u16, &str),
 ) -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
     problems(&[
         (400, "The body is not valid JSON"),
@@ -101,11 +109,7 @@ fn plan_problems(
                  the limit it broke (ranges, joint counts, robot id, algorithm, sample and \
                  round limits, an unreachable velocity-limit combination)",
         ),
-        (
-            503,
-            "Every solve worker is busy (with Retry-After), the solve passed the time \
-                 limit, or the server is shutting down",
-        ),
+        unavailable,
     ])
 }
 
@@ -127,18 +131,14 @@ pub struct CreateStreamErrors;
 
 impl IntoResponses for CreateStreamErrors {
     fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
-        let mut all = plan_problems(STREAM_406);
-        all.insert(
-            "503".into(),
-            problems(&[(
+        plan_problems(
+            STREAM_406,
+            (
                 503,
                 "Every stream slot or solve worker is busy (with Retry-After), or the server \
                  is shutting down",
-            )])
-            .remove("503")
-            .unwrap_or_else(|| RefOr::T(Default::default())),
-        );
-        all
+            ),
+        )
     }
 }
 

@@ -75,6 +75,10 @@ impl Robot {
     pub fn joint_names(&self) -> Vec<String> {
         self.joints.iter().map(|j| j.name.clone()).collect()
     }
+    /// Position limits `[min, max]` per joint (rad).
+    pub fn joint_limits(&self) -> Vec<[f64; 2]> {
+        self.joints.iter().map(|j| [j.min, j.max]).collect()
+    }
 
     /// The description served to clients: id, name, dof, joints with limits, home, sources.
     pub fn info(&self) -> RobotInfo<'_> {

@@ -5,6 +5,7 @@ use crate::http::AppState;
 use crate::http::extract::Body;
 use crate::http::negotiate::{best, not_acceptable};
 use crate::http::openapi::{CreateStreamErrors, StreamErrors, WebSocketErrors};
+use crate::http::pool::SolveError;
 use crate::http::problem::Problem;
 use crate::http::store::new_id;
 use crate::http::stream::driver::{AbortOnDrop, Control, Feed, Io, Source, Stream};
@@ -125,9 +126,8 @@ pub async fn create_stream(
             .await;
         let _ = done_tx.send(Feed::Done(result.map_err(|e| Problem::from(e).detail)));
     });
-    let limits: Vec<[f64; 2]> = robot.joints().iter().map(|j| [j.min, j.max]).collect();
     let stream = Stream {
-        cursor: Cursor::new(grid, Guard::new(limits), None),
+        cursor: Cursor::new(grid, Guard::new(robot.joint_limits()), None),
         source: Source::Live {
             samples: GrowingSamples::new(grid.sample_interval(), robot.dof()),
             feed,
@@ -262,12 +262,7 @@ fn stored(st: &AppState, id: &str) -> Result<Arc<Trajectory>, Problem> {
 /// A place among the open streams, or 503 when all are taken.
 fn take_slot(st: &AppState) -> Result<OwnedSemaphorePermit, Problem> {
     if st.is_shutting_down() {
-        return Err(Problem::unavailable(
-            "shutting-down",
-            "Shutting down",
-            "the server is shutting down",
-            5,
-        ));
+        return Err(SolveError::Cancelled.into());
     }
     st.streams.clone().try_acquire_owned().map_err(|_| {
         Problem::unavailable(
