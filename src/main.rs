@@ -17,6 +17,10 @@ use std::time::Duration;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// A folder of your own robot files, loaded besides the built-in robots: `.json` (DH
+    /// description, or a URDF robot object) and `.urdf` (root to the only leaf).
+    #[arg(long, global = true, env = "BASPLAN_ROBOTS_DIR")]
+    robots_dir: Option<PathBuf>,
     /// Server settings when no subcommand is given.
     #[command(flatten)]
     serve: ServeArgs,
@@ -43,7 +47,7 @@ enum Command {
         #[arg(long)]
         summary: bool,
     },
-    /// List the built-in robots as JSON.
+    /// List the robots (built-in and `--robots-dir`) as JSON.
     Robots,
     /// Run the paper's comparison on a request: every algorithm over the same seeds at an
     /// equal budget (Table 1), to an equal precision (Table 2), and BAS parameter sweeps
@@ -280,7 +284,10 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<(), String> {
-    let library = RobotLibrary::built_in()?;
+    let mut library = RobotLibrary::built_in()?;
+    if let Some(dir) = &cli.robots_dir {
+        library = library.with_dir(dir)?;
+    }
     match cli.command.unwrap_or(Command::Serve(cli.serve)) {
         Command::Serve(args) => serve(&args, library),
         Command::Openapi { out } => {

@@ -124,6 +124,11 @@ impl Problems {
         }
     }
 
+    /// Whether nothing is wrong so far.
+    pub(crate) fn is_clean(&self) -> bool {
+        self.errors.is_empty()
+    }
+
     pub(crate) fn finish(self) -> Result<(), ValidationError> {
         if self.errors.is_empty() {
             Ok(())

@@ -1,19 +1,23 @@
 //! The robot file schema (`robots/*.json`, and inline robots in plan requests), and its
-//! validation into a [`Robot`]. Files use degrees because datasheets do; everything
-//! after validation is in radians.
+//! validation into a [`Robot`]. Angles may be written in degrees, as datasheets give them,
+//! or in radians, as ROS packages do (`min_rad`, …), so that a published number is copied
+//! exactly; everything after validation is in radians.
 
-use super::{Joint, MAX_JOINTS, Robot};
-use crate::kinematics::{DhChain, DhLink};
+use super::{Joint, JointKind, MAX_JOINTS, Robot};
+use crate::kinematics::{Chain, DhChain, DhLink, Motion, SerialChainBuilder};
 use crate::validation::{Problems, ValidationError};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// Longest link offset or length accepted (m); beyond it a description is surely wrong.
-const MAX_LINK_M: f64 = 100.0;
+pub(super) const MAX_LINK_M: f64 = 100.0;
 /// Fastest joint speed accepted (deg/s).
 const MAX_SPEED_DEG_S: f64 = 36_000.0;
+/// Widest joint range accepted (deg): a hundred turns.
+const MAX_ANGLE_DEG: f64 = 36_000.0;
 
-/// A robot as written in a file: standard DH rows, joints with limits, home pose, sources.
+/// A robot as written in a file: DH rows, joints with limits, home pose, sources.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
@@ -22,47 +26,111 @@ pub struct RobotDescription {
     pub id: String,
     /// Human-readable name.
     pub name: String,
-    /// One standard-DH row per joint, base first.
+    /// Which DH convention the rows follow; default `standard`.
+    #[serde(default)]
+    pub convention: DhConvention,
+    /// One DH row per joint, base first.
     pub dh: Vec<DhRow>,
+    /// A point fixed in the last frame that is the end effector (m), e.g. a flange
+    /// offset that modified DH leaves out; default the last frame's origin.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flange_m: Option<[f64; 3]>,
     /// One entry per joint, base first.
     pub joints: Vec<JointDescription>,
     /// Home pose (deg), inside the position limits and away from singularities.
-    pub home_deg: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub home_deg: Option<Vec<f64>>,
+    /// Home pose (rad), instead of `home_deg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub home_rad: Option<Vec<f64>>,
     /// Where each group of numbers comes from (datasheet, DH table, URDF).
     #[serde(default)]
     pub sources: BTreeMap<String, String>,
 }
 
-/// One standard-DH row: `Rz(θ + theta_offset) Tz(d) Tx(a) Rx(alpha)`.
+/// The DH convention of a description's rows.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub enum DhConvention {
+    /// Standard (distal, Spong): row i is `Rz(θ_i + offset) Tz(d) Tx(a) Rx(α)`.
+    #[default]
+    Standard,
+    /// Modified (proximal, Craig): row i is `Rx(α_{i−1}) Tx(a_{i−1}) Rz(θ_i + offset) Tz(d_i)`,
+    /// as Franka publishes the Panda's.
+    Modified,
+}
+
+/// One DH row; see [`DhConvention`] for the order of its factors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct DhRow {
-    /// Offset along the previous z (m).
+    /// Offset along z (m).
     pub d: f64,
-    /// Length along the new x (m).
+    /// Length along x (m).
     pub a: f64,
-    /// Twist about the new x (deg).
+    /// Twist about x (deg).
     pub alpha_deg: f64,
     /// Added to the joint angle so that the manufacturer's zero is the robot's zero (deg).
     #[serde(default)]
     pub theta_offset_deg: f64,
 }
 
-/// One joint's name and limits as a datasheet gives them.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// One joint's name and limits as a datasheet gives them: each limit in degrees or in
+/// radians, not both.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct JointDescription {
     /// Manufacturer's joint name.
     pub name: String,
     /// Lower position limit (deg).
-    pub min_deg: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_deg: Option<f64>,
     /// Upper position limit (deg).
-    pub max_deg: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_deg: Option<f64>,
     /// Maximum speed (deg/s); absent when the manufacturer gives none.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_speed_deg_s: Option<f64>,
+    /// Lower position limit (rad), instead of `min_deg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_rad: Option<f64>,
+    /// Upper position limit (rad), instead of `max_deg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_rad: Option<f64>,
+    /// Maximum speed (rad/s), instead of `max_speed_deg_s`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed_rad_s: Option<f64>,
+}
+
+/// Reads one quantity given in degrees or in radians (exactly one of them) as radians,
+/// within `±max_deg`; records the problem at the field that is wrong.
+fn degrees_or_radians(
+    p: &mut Problems,
+    at: &dyn Fn(&str) -> String,
+    (deg_field, deg): (&str, Option<f64>),
+    (rad_field, rad): (&str, Option<f64>),
+    max_deg: f64,
+) -> Option<Option<f64>> {
+    match (deg, rad) {
+        (Some(_), Some(_)) => {
+            p.push(
+                at(rad_field),
+                format!("give {deg_field} or {rad_field}, not both"),
+            );
+            None
+        }
+        (Some(d), None) => p
+            .number(&at(deg_field), d, -max_deg, max_deg)
+            .map(|d| Some(d.to_radians())),
+        (None, Some(r)) => {
+            let max = max_deg.to_radians();
+            p.number(&at(rad_field), r, -max, max).map(Some)
+        }
+        (None, None) => Some(None),
+    }
 }
 
 impl RobotDescription {
@@ -94,16 +162,7 @@ impl RobotDescription {
                 format!("must have one row per joint ({n}), got {}", self.dh.len()),
             );
         }
-        if self.home_deg.len() != n {
-            p.push(
-                "/home_deg",
-                format!(
-                    "must have one angle per joint ({n}), got {}",
-                    self.home_deg.len()
-                ),
-            );
-        }
-        let mut links = Vec::with_capacity(n);
+        let mut rows = Vec::with_capacity(n);
         for (i, row) in self.dh.iter().enumerate() {
             let at = |f: &str| format!("/dh/{i}/{f}");
             let d = p.number(&at("d"), row.d, -MAX_LINK_M, MAX_LINK_M);
@@ -111,10 +170,28 @@ impl RobotDescription {
             let alpha = p.number(&at("alpha_deg"), row.alpha_deg, -360.0, 360.0);
             let off = p.number(&at("theta_offset_deg"), row.theta_offset_deg, -360.0, 360.0);
             if let (Some(d), Some(a), Some(alpha), Some(off)) = (d, a, alpha, off) {
-                links.push(DhLink::new(d, a, alpha.to_radians(), off.to_radians()));
+                rows.push([d, a, alpha.to_radians(), off.to_radians()]);
             }
         }
-        let mut joints = Vec::with_capacity(n);
+        let flange = self
+            .flange_m
+            .and_then(|f| p.point("/flange_m", f, MAX_LINK_M))
+            .map(Vector3::from);
+        let joints = self.validate_joints(&mut p);
+        let home = self.validate_home(&mut p, &joints);
+        p.finish()?;
+        Ok(Robot {
+            id: self.id.clone(),
+            name: self.name.clone(),
+            joints,
+            chain: chain(self.convention, &rows, flange),
+            home,
+            sources: self.sources.clone(),
+        })
+    }
+
+    fn validate_joints(&self, p: &mut Problems) -> Vec<Joint> {
+        let mut joints = Vec::with_capacity(self.joints.len());
         for (i, j) in self.joints.iter().enumerate() {
             let at = |f: &str| format!("/joints/{i}/{f}");
             if j.name.trim().is_empty() || j.name.len() > 64 {
@@ -123,57 +200,161 @@ impl RobotDescription {
             if self.joints[..i].iter().any(|o| o.name == j.name) {
                 p.push(at("name"), format!("duplicates joint name '{}'", j.name));
             }
-            let lo = p.number(&at("min_deg"), j.min_deg, -36_000.0, 36_000.0);
-            let hi = p.number(&at("max_deg"), j.max_deg, -36_000.0, 36_000.0);
-            let speed = match j.max_speed_deg_s {
-                Some(s) => p
-                    .positive(&at("max_speed_deg_s"), s, MAX_SPEED_DEG_S)
-                    .map(Some),
-                None => Some(None),
+            let lo = degrees_or_radians(
+                p,
+                &at,
+                ("min_deg", j.min_deg),
+                ("min_rad", j.min_rad),
+                MAX_ANGLE_DEG,
+            );
+            let hi = degrees_or_radians(
+                p,
+                &at,
+                ("max_deg", j.max_deg),
+                ("max_rad", j.max_rad),
+                MAX_ANGLE_DEG,
+            );
+            let speed = degrees_or_radians(
+                p,
+                &at,
+                ("max_speed_deg_s", j.max_speed_deg_s),
+                ("max_speed_rad_s", j.max_speed_rad_s),
+                MAX_SPEED_DEG_S,
+            );
+            let (lo, hi) = match (lo, hi) {
+                (Some(Some(lo)), Some(Some(hi))) => (lo, hi),
+                (Some(None), _) | (_, Some(None)) => {
+                    let missing = if lo == Some(None) { "min" } else { "max" };
+                    p.push(
+                        at(&format!("{missing}_deg")),
+                        format!("is required (or {missing}_rad)"),
+                    );
+                    continue;
+                }
+                _ => continue,
             };
-            if let (Some(lo), Some(hi)) = (lo, hi) {
-                if lo >= hi {
-                    p.push(
-                        at("max_deg"),
-                        format!("must be greater than min_deg ({lo})"),
-                    );
-                }
-                if let Some(speed) = speed {
-                    joints.push(Joint {
-                        name: j.name.clone(),
-                        min: lo.to_radians(),
-                        max: hi.to_radians(),
-                        max_speed: speed.map(f64::to_radians),
-                    });
-                }
+            if lo >= hi {
+                let field = if j.max_rad.is_some() {
+                    "max_rad"
+                } else {
+                    "max_deg"
+                };
+                p.push(at(field), "must be greater than the lower limit");
             }
+            let speed = match speed {
+                Some(Some(s)) if s <= 0.0 => {
+                    let field = if j.max_speed_rad_s.is_some() {
+                        "max_speed_rad_s"
+                    } else {
+                        "max_speed_deg_s"
+                    };
+                    p.push(at(field), "must be > 0");
+                    continue;
+                }
+                Some(s) => s,
+                None => continue,
+            };
+            joints.push(Joint {
+                name: j.name.clone(),
+                kind: JointKind::Revolute,
+                min: lo,
+                max: hi,
+                max_speed: speed,
+            });
         }
+        joints
+    }
+
+    fn validate_home(&self, p: &mut Problems, joints: &[Joint]) -> Vec<f64> {
+        let n = self.joints.len();
+        let (field, values, to_rad): (&str, &[f64], fn(f64) -> f64) =
+            match (&self.home_deg, &self.home_rad) {
+                (Some(_), Some(_)) => {
+                    p.push("/home_rad", "give home_deg or home_rad, not both");
+                    return Vec::new();
+                }
+                (Some(h), None) => ("home_deg", h, f64::to_radians),
+                (None, Some(h)) => ("home_rad", h, |v| v),
+                (None, None) => {
+                    p.push("/home_deg", "is required (or home_rad)");
+                    return Vec::new();
+                }
+            };
+        if values.len() != n {
+            p.push(
+                format!("/{field}"),
+                format!("must have one angle per joint ({n}), got {}", values.len()),
+            );
+        }
+        let unit = if field == "home_deg" {
+            1f64.to_degrees()
+        } else {
+            1.0
+        };
         let mut home = Vec::with_capacity(n);
-        for (i, &h) in self.home_deg.iter().enumerate() {
-            let at = format!("/home_deg/{i}");
-            if let (Some(h), Some(j)) = (p.number(&at, h, -36_000.0, 36_000.0), self.joints.get(i))
+        for (i, &h) in values.iter().enumerate() {
+            let at = format!("/{field}/{i}");
+            let Some(h) = p.number(&at, h, -MAX_ANGLE_DEG, MAX_ANGLE_DEG).map(to_rad) else {
+                continue;
+            };
+            // Limits are only comparable when every joint validated (else indices shift,
+            // and the joint's own error is already recorded).
+            if joints.len() == n
+                && let Some(j) = joints.get(i)
+                && (h < j.min || h > j.max)
             {
-                if h < j.min_deg || h > j.max_deg {
-                    p.push(
-                        at,
-                        format!(
-                            "must lie within the joint limits [{}, {}]",
-                            j.min_deg, j.max_deg
-                        ),
-                    );
-                }
-                home.push(h.to_radians());
+                p.push(
+                    at,
+                    format!(
+                        "must lie within the joint limits [{}, {}]",
+                        j.min * unit,
+                        j.max * unit
+                    ),
+                );
             }
+            home.push(h);
         }
-        p.finish()?;
-        Ok(Robot {
-            id: self.id.clone(),
-            name: self.name.clone(),
-            joints,
-            chain: DhChain::new(links),
-            home,
-            sources: self.sources.clone(),
-        })
+        home
+    }
+}
+
+/// The chain of validated DH rows `[d, a, α, θ_offset]` (m, rad). Standard rows without a
+/// flange point keep the fast DH routine; the rest become a general serial chain.
+fn chain(convention: DhConvention, rows: &[[f64; 4]], flange: Option<Vector3<f64>>) -> Chain {
+    let rz = |angle: f64| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle);
+    let rx = |angle: f64| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), angle);
+    match (convention, flange) {
+        (DhConvention::Standard, None) => Chain::Dh(DhChain::new(
+            rows.iter()
+                .map(|&[d, a, alpha, off]| DhLink::new(d, a, alpha, off))
+                .collect(),
+        )),
+        (DhConvention::Standard, Some(flange)) => {
+            let mut b = SerialChainBuilder::default();
+            for &[d, a, alpha, off] in rows {
+                b.fixed(Isometry3::from_parts(Translation3::identity(), rz(off)))
+                    .joint(Vector3::z_axis(), Motion::Revolute)
+                    .fixed(
+                        Isometry3::translation(0.0, 0.0, d)
+                            * Isometry3::translation(a, 0.0, 0.0)
+                            * Isometry3::from_parts(Translation3::identity(), rx(alpha)),
+                    );
+            }
+            Chain::Serial(b.finish(flange))
+        }
+        (DhConvention::Modified, flange) => {
+            let mut b = SerialChainBuilder::default();
+            for &[d, a, alpha, off] in rows {
+                b.fixed(
+                    Isometry3::from_parts(Translation3::identity(), rx(alpha))
+                        * Isometry3::translation(a, 0.0, 0.0)
+                        * Isometry3::translation(0.0, 0.0, d)
+                        * Isometry3::from_parts(Translation3::identity(), rz(off)),
+                )
+                .joint(Vector3::z_axis(), Motion::Revolute);
+            }
+            Chain::Serial(b.finish(flange.unwrap_or_else(Vector3::zeros)))
+        }
     }
 }
 
@@ -204,9 +385,9 @@ mod tests {
     fn every_bad_field_is_named() {
         let mut d = two_link();
         d.id = "Bad Id".into();
-        d.joints[1].min_deg = 100.0;
+        d.joints[1].min_deg = Some(100.0);
         d.joints[0].max_speed_deg_s = Some(-1.0);
-        d.home_deg = vec![10.0, f64::NAN];
+        d.home_deg = Some(vec![10.0, f64::NAN]);
         d.dh.pop();
         let e = d.validate().expect_err("invalid");
         let ptrs: Vec<_> = e.errors.iter().map(|e| e.pointer.as_str()).collect();
@@ -218,6 +399,44 @@ mod tests {
             "/home_deg/1",
         ] {
             assert!(ptrs.contains(&want), "{want} missing from {ptrs:?}");
+        }
+    }
+
+    #[test]
+    fn radians_and_degrees_are_exclusive_and_exact() {
+        let mut d = two_link();
+        d.joints[0].min_deg = None;
+        d.joints[0].min_rad = Some(-1.2345);
+        d.home_deg = None;
+        d.home_rad = Some(vec![0.1, 0.2]);
+        let r = d.validate().expect("valid");
+        assert_eq!(r.joints()[0].min, -1.2345);
+        assert_eq!(r.home(), [0.1, 0.2]);
+        d.joints[1].max_rad = Some(1.0);
+        d.home_deg = Some(vec![0.0, 0.0]);
+        let e = d.validate().expect_err("both units");
+        let ptrs: Vec<_> = e.errors.iter().map(|e| e.pointer.as_str()).collect();
+        assert_eq!(ptrs, ["/joints/1/max_rad", "/home_rad"]);
+    }
+
+    #[test]
+    fn a_flange_point_gives_the_same_positions_through_the_general_chain() {
+        let rows = [
+            [0.34, 0.0, -std::f64::consts::FRAC_PI_2, 0.0],
+            [0.0, 0.2, std::f64::consts::FRAC_PI_2, 0.3],
+            [0.4, 0.05, 0.7, -0.2],
+        ];
+        let fast = chain(DhConvention::Standard, &rows, None);
+        let general = chain(DhConvention::Standard, &rows, Some(Vector3::zeros()));
+        assert!(matches!(
+            (&fast, &general),
+            (Chain::Dh(_), Chain::Serial(_))
+        ));
+        for q in [[0.0, 0.0, 0.0], [0.4, -1.1, 2.0], [-2.5, 0.3, -0.9]] {
+            let d = (fast.pose(&q).translation.vector - general.position(&q)).norm();
+            assert!(d < 1e-14, "{q:?}: {d}");
+            let r = fast.pose(&q).rotation.angle_to(&general.pose(&q).rotation);
+            assert!(r < 1e-12, "{q:?}: orientation differs by {r} rad");
         }
     }
 }

@@ -1,34 +1,67 @@
-//! What a robot is: named revolute joints with position and speed limits, a kinematic
-//! chain, a home pose, and the sources of every number; plus the built-in library.
+//! What a robot is: named revolute and prismatic joints with position and speed limits,
+//! a kinematic chain, a home pose, and the sources of every number; plus the built-in
+//! library. Robots come from DH files (`robots/*.json`, inline descriptions) or URDF.
 //!
-//! A [`Robot`] only exists validated: limits ordered and finite, the home pose inside
-//! them, one DH row per joint. Planning code relies on that and never re-checks.
+//! A [`Robot`] only exists validated: limits ordered (infinite only for a continuous
+//! joint), the home pose inside them, one chain joint per joint. Planning code relies on
+//! that and never re-checks.
 
 mod description;
 mod library;
+mod urdf;
 
-pub use description::{DhRow, JointDescription, RobotDescription};
+pub use description::{DhConvention, DhRow, JointDescription, RobotDescription};
 pub use library::RobotLibrary;
+pub use urdf::UrdfRobot;
 
-use crate::kinematics::DhChain;
-use serde::Serialize;
+use crate::kinematics::Chain;
+use serde::{Deserialize, Serialize, Serializer};
 use std::collections::BTreeMap;
 
 /// Most joints a robot may have; bounds per-sample scratch space and request size.
 pub const MAX_JOINTS: usize = 32;
 
-/// One revolute joint, in radians.
+/// How a joint moves, which sets its unit: radians for revolute, metres for prismatic.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub enum JointKind {
+    /// Turns about its axis; positions in rad, speeds in rad/s.
+    #[default]
+    Revolute,
+    /// Slides along its axis; positions in m, speeds in m/s.
+    Prismatic,
+}
+
+/// One joint, in radians (revolute) or metres (prismatic).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct Joint {
     /// Manufacturer's joint name (e.g. `A1`).
     pub name: String,
-    /// Lower position limit (rad).
+    /// `revolute` or `prismatic`.
+    #[serde(rename = "type")]
+    pub kind: JointKind,
+    /// Lower position limit (rad or m); `null` when unbounded (a URDF continuous joint).
+    #[serde(serialize_with = "finite_or_null")]
+    #[cfg_attr(feature = "server", schema(value_type = Option<f64>))]
     pub min: f64,
-    /// Upper position limit (rad).
+    /// Upper position limit (rad or m); `null` when unbounded.
+    #[serde(serialize_with = "finite_or_null")]
+    #[cfg_attr(feature = "server", schema(value_type = Option<f64>))]
     pub max: f64,
-    /// Manufacturer's maximum speed (rad/s); `None` when only the request's profile applies.
+    /// Manufacturer's maximum speed (rad/s or m/s); `None` when only the request's
+    /// profile applies.
     pub max_speed: Option<f64>,
+}
+
+/// Writes an unbounded limit (±∞) as `null`, which JSON can carry and clients can test.
+fn finite_or_null<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if v.is_finite() {
+        s.serialize_f64(*v)
+    } else {
+        s.serialize_none()
+    }
 }
 
 /// A validated robot.
@@ -37,7 +70,7 @@ pub struct Robot {
     id: String,
     name: String,
     joints: Vec<Joint>,
-    chain: DhChain,
+    chain: Chain,
     home: Vec<f64>,
     sources: BTreeMap<String, String>,
 }
@@ -60,7 +93,7 @@ impl Robot {
         &self.joints
     }
     /// The kinematic chain.
-    pub fn chain(&self) -> &DhChain {
+    pub fn chain(&self) -> &Chain {
         &self.chain
     }
     /// The default start configuration (rad), inside the position limits.
@@ -75,7 +108,7 @@ impl Robot {
     pub fn joint_names(&self) -> Vec<String> {
         self.joints.iter().map(|j| j.name.clone()).collect()
     }
-    /// Position limits `[min, max]` per joint (rad).
+    /// Position limits `[min, max]` per joint (rad or m; ±∞ when unbounded).
     pub fn joint_limits(&self) -> Vec<[f64; 2]> {
         self.joints.iter().map(|j| [j.min, j.max]).collect()
     }

@@ -24,7 +24,7 @@ pub use population::{Method, Population, PopulationParams, PopulationSolver};
 pub use pso::{Pso, PsoParams};
 pub use qpso::{Qpso, QpsoParams};
 
-use crate::kinematics::DhChain;
+use crate::kinematics::Chain;
 use crate::task::Workspace;
 use nalgebra::Vector3;
 
@@ -148,7 +148,7 @@ pub trait SampleSolver {
 /// target, plus a penalty outside the workspace.
 #[derive(Debug)]
 pub struct Objective<'a> {
-    chain: &'a DhChain,
+    chain: &'a Chain,
     target: Vector3<f64>,
     lower: &'a [f64],
     upper: &'a [f64],
@@ -159,7 +159,7 @@ pub struct Objective<'a> {
 impl<'a> Objective<'a> {
     /// The objective for reaching `target` with joints in `[lower, upper]`.
     pub fn new(
-        chain: &'a DhChain,
+        chain: &'a Chain,
         target: Vector3<f64>,
         lower: &'a [f64],
         upper: &'a [f64],

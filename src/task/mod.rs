@@ -175,6 +175,11 @@ impl Task {
     }
 }
 
+/// An inline robot, or its problems recorded under `/robot`.
+fn inline_robot(p: &mut Problems, robot: Result<Robot, ValidationError>) -> Option<Arc<Robot>> {
+    robot.map(Arc::new).map_err(|e| p.absorb("/robot", e)).ok()
+}
+
 fn vec3(v: [f64; 3]) -> Vector3<f64> {
     Vector3::from(v)
 }
@@ -195,13 +200,8 @@ impl PlanRequest {
                 );
                 None
             }),
-            RobotRef::Inline(desc) => match desc.validate() {
-                Ok(r) => Some(Arc::new(r)),
-                Err(e) => {
-                    p.absorb("/robot", e);
-                    None
-                }
-            },
+            RobotRef::Inline(desc) => inline_robot(&mut p, desc.validate()),
+            RobotRef::Urdf(urdf) => inline_robot(&mut p, urdf.validate()),
         };
         let timing = validate_timing(&mut p, self.duration, self.sample_interval, limits);
         let path = timing.and_then(|(t, _, n)| validate_path(&mut p, &self.path, t, n));

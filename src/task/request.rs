@@ -3,7 +3,7 @@
 //! or a list of field errors. Unknown fields are rejected so that a misspelt parameter
 //! is an error rather than a silently ignored default.
 
-use crate::robot::RobotDescription;
+use crate::robot::{RobotDescription, UrdfRobot};
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::fmt;
@@ -13,7 +13,7 @@ use std::fmt;
 #[serde(deny_unknown_fields)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct PlanRequest {
-    /// A built-in robot by id, or an inline robot in the `robots/` file schema.
+    /// A built-in robot by id, an inline robot in the `robots/` file schema, or a URDF.
     pub robot: RobotRef,
     /// The desired end-effector path.
     pub path: PathRequest,
@@ -40,7 +40,7 @@ pub struct PlanRequest {
     pub solver: SolverRequest,
 }
 
-/// A robot named by id, or described inline.
+/// A robot named by id, described inline, or given as URDF.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
@@ -49,28 +49,43 @@ pub enum RobotRef {
     Id(String),
     /// A full description, as in `robots/*.json`.
     Inline(Box<RobotDescription>),
+    /// A URDF document with the chain to plan (an object with a `urdf` member).
+    Urdf(Box<UrdfRobot>),
 }
 
 impl<'de> Deserialize<'de> for RobotRef {
-    /// A string is an id, an object is a description; unlike `#[serde(untagged)]`, errors
-    /// inside an inline description keep their field path.
+    /// A string is an id; an object with a `urdf` member is a URDF robot, any other object
+    /// a description. [`PlanRequest::from_value`] recovers the position of an error inside
+    /// the object, which buffering loses.
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         struct RefVisitor;
         impl<'de> Visitor<'de> for RefVisitor {
             type Value = RobotRef;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a robot id string or a robot description object")
+                f.write_str("a robot id string, a robot description object or a URDF object")
             }
             fn visit_str<E: de::Error>(self, v: &str) -> Result<RobotRef, E> {
                 Ok(RobotRef::Id(v.to_owned()))
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RobotRef, A::Error> {
-                RobotDescription::deserialize(de::value::MapAccessDeserializer::new(map))
-                    .map(|d| RobotRef::Inline(Box::new(d)))
+                let object =
+                    serde_json::Map::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                let value = serde_json::Value::Object(object);
+                let urdf = value.get("urdf").is_some();
+                robot_object(value, urdf).map_err(de::Error::custom)
             }
         }
         d.deserialize_any(RefVisitor)
     }
+}
+
+/// An inline robot object as the variant its members say it is.
+fn robot_object(value: serde_json::Value, urdf: bool) -> serde_json::Result<RobotRef> {
+    Ok(if urdf {
+        RobotRef::Urdf(Box::new(serde_json::from_value(value)?))
+    } else {
+        RobotRef::Inline(Box::new(serde_json::from_value(value)?))
+    })
 }
 
 /// A path as requested; see [`super::Path`] for the meaning of each kind.
@@ -310,14 +325,15 @@ impl PlanRequest {
     /// Builds a request from parsed JSON, naming the field when the shape is wrong.
     pub fn from_value(value: &serde_json::Value) -> Result<Self, crate::ValidationError> {
         typed(value, "").map_err(|e| {
-            // serde buffers an internally tagged enum before reading it, which loses the
-            // position inside; read the path again as its own variant to recover it.
-            if e.errors[0].pointer == "/path"
-                && let Some(inner) = path_variant_error(&value["path"])
-            {
-                return inner;
-            }
-            e
+            // serde buffers the path (an internally tagged enum) and an inline robot before
+            // reading them, which loses the position inside; read the member again as its
+            // own variant to recover it.
+            let inner = match e.errors[0].pointer.as_str() {
+                "/path" => path_variant_error(&value["path"]),
+                "/robot" => robot_variant_error(&value["robot"]),
+                _ => None,
+            };
+            inner.unwrap_or(e)
         })
     }
 }
@@ -353,6 +369,16 @@ fn path_variant_error(path: &serde_json::Value) -> Option<crate::ValidationError
         "polyline" => typed::<PolylineRequest>(&body, "/path").err(),
         "samples" => typed::<SamplesRequest>(&body, "/path").err(),
         _ => None,
+    }
+}
+
+/// The error inside an inline robot object, with its exact pointer.
+fn robot_variant_error(robot: &serde_json::Value) -> Option<crate::ValidationError> {
+    let object = robot.as_object()?;
+    if object.contains_key("urdf") {
+        typed::<UrdfRobot>(robot, "/robot").err()
+    } else {
+        typed::<RobotDescription>(robot, "/robot").err()
     }
 }
 

@@ -1,0 +1,62 @@
+//! Forward kinematics: the end-effector position (the planners' hot path), the full pose,
+//! and the position Jacobian used by the damped-least-squares baseline.
+//!
+//! A robot's chain is one of two forms. Standard DH ([`DhChain`]) keeps its own routine
+//! because it is the fastest (exact quarter twists, three rotation columns); everything
+//! else — URDF chains, modified DH, prismatic joints, a tool point — is a [`SerialChain`].
+//! [`Chain`] is what the rest of the service holds; the planners never see the form.
+
+mod dh;
+mod serial;
+mod sincos;
+
+pub use dh::{DhChain, DhLink};
+pub use serial::{Motion, SerialChain, SerialChainBuilder};
+pub use sincos::sin_cos;
+
+use nalgebra::{Isometry3, Vector3};
+
+/// A robot's kinematic chain.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Chain {
+    /// Revolute joints in standard DH form.
+    Dh(DhChain),
+    /// Revolute and prismatic joints with general placements.
+    Serial(SerialChain),
+}
+
+impl Chain {
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        match self {
+            Chain::Dh(c) => c.dof(),
+            Chain::Serial(c) => c.dof(),
+        }
+    }
+
+    /// End-effector position for joint values `q` (rad, or m for prismatic joints);
+    /// `q` must hold exactly [`Chain::dof`] values.
+    #[inline]
+    pub fn position(&self, q: &[f64]) -> Vector3<f64> {
+        match self {
+            Chain::Dh(c) => c.position(q),
+            Chain::Serial(c) => c.position(q),
+        }
+    }
+
+    /// Full pose of the end-effector frame in the base frame.
+    pub fn pose(&self, q: &[f64]) -> Isometry3<f64> {
+        match self {
+            Chain::Dh(c) => c.pose(q),
+            Chain::Serial(c) => c.pose(q),
+        }
+    }
+
+    /// Position Jacobian columns (one per joint) into `columns`; returns the position.
+    pub fn position_jacobian(&self, q: &[f64], columns: &mut [Vector3<f64>]) -> Vector3<f64> {
+        match self {
+            Chain::Dh(c) => c.position_jacobian(q, columns),
+            Chain::Serial(c) => c.position_jacobian(q, columns),
+        }
+    }
+}
