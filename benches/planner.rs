@@ -5,7 +5,10 @@
 //! * a side-by-side report from one process: BAS and DLS medians over the same runs,
 //!   their ratio and both steady-state errors;
 //! * peak heap while planning 25,000 to 100,000 samples, from a counting allocator, to
-//!   show memory grows linearly with the sample count.
+//!   show memory grows linearly with the sample count;
+//! * the cost of a URDF robot: the iiwa 7 imported from `tests/data/kuka-iiwa7-r800.urdf`
+//!   (a general serial chain) against the same arm's standard-DH built-in, per forward
+//!   kinematics call and per whole plan, alternating in one process.
 
 #![allow(unsafe_code)] // the counting allocator below must implement GlobalAlloc
 
@@ -105,6 +108,62 @@ fn side_by_side_report() {
     println!("BAS/DLS time ratio {:.1}", mb / md);
 }
 
+/// The paper's KUKA case with the arm given as URDF instead of by id.
+fn urdf_task() -> Task {
+    let path = format!(
+        "{}/tests/data/kuka-iiwa7-r800.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let urdf = std::fs::read_to_string(path).expect("test URDF");
+    task(|v| {
+        v["robot"] = serde_json::json!({ "urdf": urdf });
+        v["initial_joints"] = serde_json::json!([0.0, 0.5236, 0.0, -1.0472, 0.0, 1.0472, 0.0]);
+        v["solver"] = serde_json::json!({ "algorithm": "bas", "seed": 1, "error_band": 1e-5 });
+    })
+}
+
+/// Nanoseconds per position evaluation of `task`'s chain over `n` calls.
+fn fk_ns(task: &Task, n: usize) -> f64 {
+    let chain = task.robot().chain();
+    let mut q = [0.1, 0.5, -0.3, -1.2, 0.4, 0.9, 0.2];
+    let start = Instant::now();
+    for _ in 0..n {
+        q[0] += 1e-9;
+        black_box(chain.position(black_box(&q)));
+    }
+    start.elapsed().as_secs_f64() * 1e9 / n as f64
+}
+
+/// URDF (general serial chain) against standard DH for the same arm, alternating.
+fn urdf_report() {
+    let mut dh = task(|v| {
+        v["initial_joints"] = serde_json::json!([0.0, 0.5236, 0.0, -1.0472, 0.0, 1.0472, 0.0])
+    });
+    dh = dh.with_seed(1);
+    let urdf = urdf_task();
+    let (mut fd, mut fu, mut pd, mut pu) = (vec![], vec![], vec![], vec![]);
+    for _ in 0..15 {
+        fd.push(fk_ns(&dh, 2_000_000));
+        fu.push(fk_ns(&urdf, 2_000_000));
+        for (t, out) in [(&dh, &mut pd), (&urdf, &mut pu)] {
+            let start = Instant::now();
+            let r = plan(t);
+            out.push(start.elapsed().as_secs_f64() * 1e3);
+            assert_eq!(r.summary().velocity_violations, 0);
+        }
+    }
+    let (fd, fu, pd, pu) = (median(fd), median(fu), median(pd), median(pu));
+    println!("== iiwa 7 as URDF (serial chain) vs standard DH, 15 alternating rounds ==");
+    println!(
+        "FK position  DH {fd:.1} ns  URDF {fu:.1} ns  URDF/DH {:.2}",
+        fu / fd
+    );
+    println!(
+        "case 2 plan  DH {pd:.3} ms  URDF {pu:.3} ms  URDF/DH {:.2}",
+        pu / pd
+    );
+}
+
 /// Peak heap of planning `n` samples, above what was live before.
 fn peak_bytes(samples: usize) -> usize {
     let t = task(|v| v["duration"] = serde_json::json!((samples - 1) as f64 * 0.2));
@@ -132,6 +191,7 @@ fn memory_report() {
 fn benches(c: &mut Criterion) {
     side_by_side_report();
     memory_report();
+    urdf_report();
     let lib = RobotLibrary::built_in().expect("built-in robots");
     let robot = lib.get("kuka-iiwa7-r800").expect("iiwa7");
     let chain = robot.chain();

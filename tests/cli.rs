@@ -82,7 +82,13 @@ fn robots_lists_the_built_in_library() {
         .collect();
     assert_eq!(
         ids,
-        ["five-link-planar", "kuka-iiwa7-r800", "kuka-iiwa14-r820"]
+        [
+            "five-link-planar",
+            "kuka-iiwa7-r800",
+            "kuka-iiwa14-r820",
+            "franka-panda",
+            "ur5e"
+        ]
     );
     assert_eq!(v[1]["dof"], 7);
     assert_eq!(v[1]["joints"][0]["name"], "A1");
@@ -144,4 +150,23 @@ fn compare_prints_tables_and_writes_the_report() {
     ]);
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown sweep parameter 'q'"));
+}
+
+#[test]
+fn robots_lists_the_robots_dir_too() {
+    let out = basplan(&["robots", "--robots-dir", "tests/data/robots"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let ids: Vec<_> = v
+        .as_array()
+        .expect("list")
+        .iter()
+        .filter_map(|r| r["id"].as_str())
+        .collect();
+    assert_eq!(ids.len(), 7, "{ids:?}");
+    assert_eq!(&ids[5..], ["iiwa7-with-tool", "scara-lift"]);
 }

@@ -158,3 +158,71 @@ fn idle_server_exits_at_once_and_logs_json_when_asked() {
     let status = server.wait_exit(Duration::from_secs(10));
     assert!(status.success(), "{status:?}");
 }
+
+#[test]
+fn robots_dir_adds_the_operators_robots() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/robots");
+    let server = Binary::start(&["--robots-dir", dir], &[]);
+    let robots: serde_json::Value = server.get("/v1/robots").json().expect("robots");
+    let ids: Vec<_> = robots
+        .as_array()
+        .expect("list")
+        .iter()
+        .filter_map(|r| r["id"].as_str())
+        .collect();
+    assert_eq!(&ids[5..], ["iiwa7-with-tool", "scara-lift"]);
+    let scara = &robots[6];
+    assert_eq!(scara["joints"][0]["type"], "prismatic");
+    // The continuous wrist is unbounded: null, not a number and not a string.
+    assert!(scara["joints"][3]["min"].is_null() && scara["joints"][3]["max"].is_null());
+    let mut req = support::server::paper_case2();
+    req["robot"] = serde_json::json!("iiwa7-with-tool");
+    req["initial_joints"] = serde_json::json!([0.0, 0.5, 0.0, -1.0, 0.0, 1.0, 0.0]);
+    req["duration"] = serde_json::json!(1.0);
+    let resp = reqwest::blocking::Client::new()
+        .post(format!("http://{}/v1/plans", server.addr))
+        .json(&req)
+        .send()
+        .expect("POST");
+    assert_eq!(resp.status(), 201);
+    let plan: serde_json::Value = resp.json().expect("plan");
+    assert_eq!(plan["robot"], "iiwa7-with-tool");
+    assert_eq!(plan["summary"]["velocity_violations"], 0);
+}
+
+#[test]
+fn a_bad_robot_file_stops_the_start_and_names_the_file() {
+    let dir = std::env::temp_dir().join(format!("basplan-robots-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp dir");
+    let start = |files: &[(&str, &str)]| {
+        for entry in std::fs::read_dir(&dir).expect("dir").flatten() {
+            std::fs::remove_file(entry.path()).expect("clean");
+        }
+        for (name, text) in files {
+            std::fs::write(dir.join(name), text).expect("write");
+        }
+        let out = Command::new(env!("CARGO_BIN_EXE_basplan"))
+            .args(["serve", "--bind", "127.0.0.1:0", "--robots-dir"])
+            .arg(&dir)
+            .output()
+            .expect("runs");
+        assert!(!out.status.success(), "started with a bad robot file");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let err = start(&[(
+        "arm.urdf",
+        "<robot name=\"arm\">\n<link name=\"a\">\n</robot>",
+    )]);
+    assert!(
+        err.contains("arm.urdf: /urdf: malformed XML at line 3"),
+        "{err}"
+    );
+    let ur = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/ur5e.json"))
+        .expect("ur5e");
+    let err = start(&[("mine.json", &ur)]);
+    assert!(
+        err.contains("a robot with id 'ur5e' is already loaded"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -44,13 +44,13 @@ pub struct Joint {
     pub kind: JointKind,
     /// Lower position limit (rad or m); `null` when unbounded (a URDF continuous joint).
     #[serde(serialize_with = "finite_or_null")]
-    #[cfg_attr(feature = "server", schema(value_type = Option<f64>))]
+    #[cfg_attr(feature = "server", schema(value_type = Option<f64>, required = true))]
     pub min: f64,
     /// Upper position limit (rad or m); `null` when unbounded.
     #[serde(serialize_with = "finite_or_null")]
-    #[cfg_attr(feature = "server", schema(value_type = Option<f64>))]
+    #[cfg_attr(feature = "server", schema(value_type = Option<f64>, required = true))]
     pub max: f64,
-    /// Manufacturer's maximum speed (rad/s or m/s); `None` when only the request's
+    /// Manufacturer's maximum speed (rad/s or m/s); `null` when only the request's
     /// profile applies.
     pub max_speed: Option<f64>,
 }

@@ -28,21 +28,23 @@ pub fn run(request: &Value) -> Trajectory {
     basplan::plan(&task(request), &AtomicBool::new(false)).expect("plan finishes")
 }
 
+/// The robot a request names or describes (DH or URDF).
+pub fn robot(request: &Value) -> std::sync::Arc<basplan::robot::Robot> {
+    use basplan::task::RobotRef;
+    let robot: RobotRef = serde_json::from_value(request["robot"].clone()).expect("robot parses");
+    match robot {
+        RobotRef::Id(id) => library().get(&id).expect("robot"),
+        RobotRef::Inline(d) => std::sync::Arc::new(d.validate().expect("valid robot")),
+        RobotRef::Urdf(u) => std::sync::Arc::new(u.validate().expect("valid URDF robot")),
+    }
+}
+
 /// Checks every step of `traj` against the limits recomputed here from the request
 /// (not from the planner's own numbers): position limits, and
 /// `|θ_{k+1} − θ_k| ≤ Ts·min(φ(t_k)·scale_i, max_speed_i)` with φ from eq. 7.
 /// Also checks the workspace box when the request has one. Returns the number of steps.
 pub fn assert_within_limits(request: &Value, traj: &Trajectory) -> usize {
-    let lib = library();
-    let robot = match &request["robot"] {
-        Value::String(id) => lib.get(id).expect("robot"),
-        _ => std::sync::Arc::new(
-            serde_json::from_value::<basplan::robot::RobotDescription>(request["robot"].clone())
-                .expect("inline robot")
-                .validate()
-                .expect("valid robot"),
-        ),
-    };
+    let robot = robot(request);
     let v = &request["velocity_limit"];
     let (h, w, omega) = (
         v["h"].as_f64().unwrap_or(0.0),

@@ -1,4 +1,5 @@
 //! Helpers for the HTTP tests.
 
+pub mod api;
 pub mod server;
 pub mod stream_client;

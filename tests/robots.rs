@@ -1,0 +1,266 @@
+//! Robot descriptions end to end over HTTP: every built-in robot plans a small circle; a
+//! URDF robot, inline in the request, plans with prismatic and continuous joints in every
+//! solver; and every URDF problem is a 422 that names it.
+
+mod common;
+mod support;
+
+use nalgebra::Vector3;
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+use support::api::{client, invalid, post};
+use support::server::{Server, config};
+
+fn data(file: &str) -> String {
+    std::fs::read_to_string(format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR")))
+        .expect("test data")
+}
+
+/// A 5 cm circle that starts where the robot's start configuration puts the end
+/// effector, in the plane of `a` and `b`, over 4 s at 20 ms.
+fn small_circle(robot: Value, start: Vector3<f64>, a: [f64; 3], b: [f64; 3]) -> Value {
+    let r = 0.025;
+    let center = start - Vector3::from(a) * r;
+    json!({
+        "robot": robot,
+        "path": {"type": "circle", "center": [center.x, center.y, center.z], "diameter": 2.0 * r, "a": a, "b": b},
+        "duration": 4.0,
+        "sample_interval": 0.02,
+        "velocity_limit": {"h": 0.5, "w": 0.1, "omega": 1.0},
+        "solver": {"seed": 11}
+    })
+}
+
+/// POSTs a plan that must succeed, and checks it against the limits recomputed by the
+/// test (through the library, with the same request) as well as its own summary.
+fn plans(server: &Server, req: &Value) -> Value {
+    let resp = post(server, req);
+    assert_eq!(
+        resp.status(),
+        StatusCode::CREATED,
+        "{}",
+        resp.text().unwrap_or_default()
+    );
+    let plan: Value = resp.json().expect("plan JSON");
+    let s = &plan["summary"];
+    assert_eq!(s["velocity_violations"], 0, "{s}");
+    assert_eq!(s["flagged_samples"], 0, "{s}");
+    assert!(s["max_error"].as_f64().is_some_and(|e| e < 1e-4), "{s}");
+    let traj = common::run(req);
+    assert_eq!(common::assert_within_limits(req, &traj), 201);
+    plan
+}
+
+#[test]
+fn every_built_in_robot_plans_a_small_circle() {
+    let server = Server::start(config());
+    let robots: Value = client()
+        .get(server.url("/v1/robots"))
+        .send()
+        .and_then(|r| r.json())
+        .expect("robots");
+    let ids: Vec<&str> = robots
+        .as_array()
+        .expect("list")
+        .iter()
+        .map(|r| r["id"].as_str().expect("id"))
+        .collect();
+    assert_eq!(
+        ids,
+        [
+            "five-link-planar",
+            "kuka-iiwa7-r800",
+            "kuka-iiwa14-r820",
+            "franka-panda",
+            "ur5e"
+        ]
+    );
+    let lib = common::library();
+    for id in ids {
+        let robot = lib.get(id).expect("robot");
+        let start = robot.chain().position(robot.home());
+        let (a, b) = if id == "five-link-planar" {
+            ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+        } else {
+            ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
+        };
+        let plan = plans(&server, &small_circle(json!(id), start, a, b));
+        assert_eq!(plan["robot"], id);
+    }
+}
+
+/// The SCARA-on-a-lift of `tests/data/scara-lift.urdf`, inline, from a bent start.
+fn scara(solver: &str) -> Value {
+    let robot = json!({"urdf": data("scara-lift.urdf")});
+    let start = [0.05, 0.4, -0.8, 0.3];
+    let mut req = json!({"robot": robot, "initial_joints": start});
+    let p = common::robot(&req).chain().position(&start);
+    req = small_circle(req["robot"].take(), p, [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]);
+    req["initial_joints"] = json!(start);
+    req["solver"] = json!({"algorithm": solver, "seed": 5});
+    req
+}
+
+#[test]
+fn prismatic_and_continuous_joints_plan_in_every_solver() {
+    let server = Server::start(config());
+    for solver in ["bas", "dls", "ga", "pso", "firefly", "qpso"] {
+        let plan = plans(&server, &scara(solver));
+        assert_eq!(
+            plan["joint_names"],
+            json!(["lift", "shoulder", "elbow", "wrist"])
+        );
+        let samples = plan["samples"].as_array().expect("samples");
+        // The circle is vertical and only the lift moves along z: it must travel the
+        // diameter (m), inside its box [-0.3, 0.3] m and its 0.3 m/s.
+        let lift: Vec<f64> = samples
+            .iter()
+            .map(|s| s["joints"][0].as_f64().expect("lift"))
+            .collect();
+        let (lo, hi) = lift
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(
+            hi - lo > 0.045 && lo >= -0.3 && hi <= 0.3,
+            "{solver}: lift in [{lo}, {hi}]"
+        );
+        for s in samples {
+            let v = s["velocities"][0].as_f64().expect("lift speed");
+            assert!(v.abs() <= 0.3, "{solver}: lift at {v} m/s");
+            // The URDF gives the lift 0.3 m/s, under the 0.4–0.6 profile; the continuous
+            // wrist has no speed of its own, so the profile applies.
+            assert_eq!(s["velocity_limit"][0], 0.3, "{solver}");
+        }
+    }
+    let robots: Value = client()
+        .get(server.url("/v1/robots"))
+        .send()
+        .and_then(|r| r.json())
+        .expect("robots");
+    assert!(
+        robots.as_array().is_some_and(|r| r.len() == 5),
+        "inline robots are not stored"
+    );
+}
+
+#[test]
+fn an_inline_urdf_plans_like_the_dh_built_in() {
+    let server = Server::start(config());
+    let lib = common::library();
+    let robot = lib.get("kuka-iiwa7-r800").expect("robot");
+    let start = robot.chain().position(robot.home());
+    let urdf = json!({"urdf": data("kuka-iiwa7-r800.urdf")});
+    let mut req = small_circle(urdf, start, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]);
+    // A URDF has no home pose (the import starts at the zero pose unless told): start
+    // where the built-in does.
+    req["initial_joints"] = json!(robot.home());
+    let by_urdf = plans(&server, &req);
+    let by_id = plans(
+        &server,
+        &small_circle(
+            json!("kuka-iiwa7-r800"),
+            start,
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ),
+    );
+    assert_eq!(by_urdf["robot"], "iiwa7");
+    assert_eq!(by_urdf["joint_names"], by_id["joint_names"]);
+    // Same seed, same forward kinematics to ~1e-16 m: the plans agree to far below the
+    // error band at every sample.
+    for (a, b) in by_urdf["samples"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .zip(by_id["samples"].as_array().into_iter().flatten())
+    {
+        for i in 0..3 {
+            let d = (a["position"][i].as_f64().unwrap_or(f64::NAN)
+                - b["position"][i].as_f64().unwrap_or(f64::NAN))
+            .abs();
+            assert!(d < 1e-4, "t = {}: {d}", a["t"]);
+        }
+    }
+}
+
+#[test]
+fn every_urdf_problem_is_a_422_naming_it() {
+    let server = Server::start(config());
+    let good = data("scara-lift.urdf");
+    let with = |urdf: String, extra: Value| {
+        let mut req = scara("bas");
+        req["robot"] = json!({"urdf": urdf});
+        for (k, v) in extra.as_object().into_iter().flatten() {
+            req["robot"][k] = v.clone();
+        }
+        req
+    };
+    let wrist = r#"<joint name="wrist" type="continuous">"#;
+    let cases: Vec<(Value, &str, &str)> = vec![
+        (
+            with(good.replace(r#"<parent link="upper"/>"#, r#"<parent link="upper">"#), json!({})),
+            "/robot/urdf",
+            "malformed XML at line 20, column 10: Unexpected closing tag: joint != parent",
+        ),
+        (
+            with(good.replace(wrist, &format!(r#"{wrist}<mimic joint="elbow" multiplier="-1"/>"#)), json!({})),
+            "/robot/urdf",
+            "joint 'wrist' (line 21) mimics 'elbow'",
+        ),
+        (
+            with(good.replace(wrist, r#"<joint name="wrist" type="floating">"#), json!({})),
+            "/robot/urdf",
+            "joint 'wrist' (line 21) is floating",
+        ),
+        (
+            with(good.replace(wrist, r#"<joint name="wrist" type="planar">"#), json!({})),
+            "/robot/urdf",
+            "joint 'wrist' (line 21) is planar",
+        ),
+        (
+            with(
+                good.replace("</robot>", r#"<link name="camera"/><joint name="cam" type="fixed"><parent link="upper"/><child link="camera"/></joint></robot>"#),
+                json!({}),
+            ),
+            "/robot/tip_link",
+            "2 leaf links (tool, camera)",
+        ),
+        (with(good.clone(), json!({"tip_link": "gripper"})), "/robot/tip_link", "no link 'gripper'"),
+        (
+            with(good.clone(), json!({"base_link": "fore", "tip_link": "upper"})),
+            "/robot/base_link",
+            "'fore' is not an ancestor of the tip link 'upper'",
+        ),
+        (with(good.clone(), json!({"tip_link": "carriage", "base_link": "carriage"})), "/robot/tip_link", "no moving joint"),
+        (with(good.clone(), json!({"tip_offset": [0.0, "x", 0.0]})), "/robot/tip_offset/1", "invalid type"),
+        (with(good.clone(), json!({"tip_offset": [0.0, 1e3, 0.0]})), "/robot/tip_offset/1", "within [-100, 100]"),
+        (with(good.clone(), json!({"tip": "tool"})), "/robot/tip", "unknown field `tip`"),
+        (
+            with(good.replace(r#"<limit lower="-2.5" upper="2.5" effort="50" velocity="2.0"/>"#, ""), json!({})),
+            "/robot/urdf",
+            "joint 'shoulder' (line 11): needs <limit",
+        ),
+        (
+            with(good.replace(r#"<origin xyz="0.35 0 0"/>"#, r#"<origin xyz="0.35 zero 0"/>"#), json!({})),
+            "/robot/urdf",
+            "urdf-rs",
+        ),
+        (
+            with(good.replace("<link name=\"base\"/>", &format!("<link name=\"base\">{}{}</link>", "<a>".repeat(100), "</a>".repeat(100))), json!({})),
+            "/robot/urdf",
+            "nested deeper than 64",
+        ),
+        (with("<robot name=\"x\"><link name=\"only\"/></robot>".into(), json!({})), "/robot/tip_link", "no moving joint"),
+        (with("<html/>".into(), json!({})), "/robot/urdf", "root element must be <robot>"),
+    ];
+    for (req, pointer, words) in &cases {
+        invalid(&server, req, pointer, words);
+    }
+    // A mimic joint off the chain (a gripper finger) is fine.
+    let finger = good.replace(
+        "</robot>",
+        r#"<link name="finger"/><joint name="finger" type="prismatic"><parent link="hand"/><child link="finger"/><limit lower="0" upper="0.04" velocity="0.1"/><mimic joint="wrist"/></joint></robot>"#,
+    );
+    let req = with(finger, json!({"tip_link": "tool"}));
+    assert_eq!(post(&server, &req).status(), StatusCode::CREATED);
+}
