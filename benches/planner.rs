@@ -108,6 +108,13 @@ fn side_by_side_report() {
     println!("BAS/DLS time ratio {:.1}", mb / md);
 }
 
+/// The built-in iiwa 7's home pose, the start of both sides of the URDF comparison (a URDF
+/// has no home of its own).
+fn iiwa_home() -> Vec<f64> {
+    let lib = RobotLibrary::built_in().expect("built-in robots");
+    lib.get("kuka-iiwa7-r800").expect("iiwa7").home().to_vec()
+}
+
 /// The paper's KUKA case with the arm given as URDF instead of by id.
 fn urdf_task() -> Task {
     let path = format!(
@@ -117,7 +124,7 @@ fn urdf_task() -> Task {
     let urdf = std::fs::read_to_string(path).expect("test URDF");
     task(|v| {
         v["robot"] = serde_json::json!({ "urdf": urdf });
-        v["initial_joints"] = serde_json::json!([0.0, 0.5236, 0.0, -1.0472, 0.0, 1.0472, 0.0]);
+        v["initial_joints"] = serde_json::json!(iiwa_home());
         v["solver"] = serde_json::json!({ "algorithm": "bas", "seed": 1, "error_band": 1e-5 });
     })
 }
@@ -136,9 +143,7 @@ fn fk_ns(task: &Task, n: usize) -> f64 {
 
 /// URDF (general serial chain) against standard DH for the same arm, alternating.
 fn urdf_report() {
-    let mut dh = task(|v| {
-        v["initial_joints"] = serde_json::json!([0.0, 0.5236, 0.0, -1.0472, 0.0, 1.0472, 0.0])
-    });
+    let mut dh = task(|v| v["initial_joints"] = serde_json::json!(iiwa_home()));
     dh = dh.with_seed(1);
     let urdf = urdf_task();
     let (mut fd, mut fu, mut pd, mut pu) = (vec![], vec![], vec![], vec![]);
