@@ -62,6 +62,7 @@ pub fn plan_with(
         Header {
             robot: robot.id().to_owned(),
             joint_names: robot.joint_names(),
+            joint_units: robot.joint_units(),
             algorithm: task.solver.algorithm(),
             seed: task.seed,
             sample_interval: ts,

@@ -15,6 +15,7 @@ use serde::{Serialize, Serializer};
 pub struct Trajectory {
     robot: String,
     joint_names: Vec<String>,
+    joint_units: Vec<&'static str>,
     algorithm: &'static str,
     seed: u64,
     sample_interval: f64,
@@ -80,6 +81,8 @@ pub struct SteadyState {
 pub(crate) struct Header {
     pub robot: String,
     pub joint_names: Vec<String>,
+    /// Unit of each joint's positions (`rad` or `m`).
+    pub joint_units: Vec<&'static str>,
     pub algorithm: &'static str,
     pub seed: u64,
     pub sample_interval: f64,
@@ -103,6 +106,7 @@ impl Trajectory {
         Self {
             robot: h.robot,
             joint_names: h.joint_names,
+            joint_units: h.joint_units,
             algorithm: h.algorithm,
             seed: h.seed,
             sample_interval: h.sample_interval,
@@ -169,7 +173,11 @@ impl Trajectory {
     pub fn sample_interval(&self) -> f64 {
         self.sample_interval
     }
-    /// Position limits `[min, max]` per joint (rad) of the robot the plan is for.
+    /// Unit of each joint's positions (`rad` or `m`).
+    pub fn joint_units(&self) -> &[&'static str] {
+        &self.joint_units
+    }
+    /// Position limits `[min, max]` per joint (rad or m) of the robot the plan is for.
     pub fn joint_limits(&self) -> &[[f64; 2]] {
         &self.joint_limits
     }
@@ -317,6 +325,7 @@ impl Trajectory {
             + (self.position.capacity() + self.target.capacity()) * size_of::<[f64; 3]>()
             + self.flagged.capacity()
             + self.joint_limits.capacity() * size_of::<[f64; 2]>()
+            + self.joint_units.capacity() * size_of::<&str>()
             + self
                 .joint_names
                 .iter()
@@ -418,9 +427,10 @@ impl Serialize for SamplesView<'_> {
 
 impl Serialize for Trajectory {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut st = s.serialize_struct("Trajectory", 8)?;
+        let mut st = s.serialize_struct("Trajectory", 9)?;
         st.serialize_field("robot", &self.robot)?;
         st.serialize_field("joint_names", &self.joint_names)?;
+        st.serialize_field("joint_units", &self.joint_units)?;
         st.serialize_field("algorithm", self.algorithm)?;
         st.serialize_field("seed", &self.seed)?;
         st.serialize_field("sample_interval", &self.sample_interval)?;

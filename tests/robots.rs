@@ -110,6 +110,7 @@ fn prismatic_and_continuous_joints_plan_in_every_solver() {
             plan["joint_names"],
             json!(["lift", "shoulder", "elbow", "wrist"])
         );
+        assert_eq!(plan["joint_units"], json!(["m", "rad", "rad", "rad"]));
         let samples = plan["samples"].as_array().expect("samples");
         // The circle is vertical and only the lift moves along z: it must travel the
         // diameter (m), inside its box [-0.3, 0.3] m and its 0.3 m/s.
@@ -132,6 +133,39 @@ fn prismatic_and_continuous_joints_plan_in_every_solver() {
             assert_eq!(s["velocity_limit"][0], 0.3, "{solver}");
         }
     }
+    // A stream of the stored plan says which joints are in metres, and checks every
+    // setpoint against the lift's box in metres.
+    let plan = plans(&server, &scara("bas"));
+    let id = plan["id"].as_str().expect("stored");
+    let text = client()
+        .get(server.url(&format!("/v1/plans/{id}/stream?pace=asap&interval=0.005")))
+        .header("Accept", "application/x-ndjson")
+        .send()
+        .and_then(|r| r.text())
+        .expect("stream");
+    let events: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("NDJSON"))
+        .collect();
+    let units = &events[0]["units"];
+    assert_eq!(units["joints"], "per_joint", "{units}");
+    assert_eq!(units["per_joint"], json!(["m", "rad", "rad", "rad"]));
+    let last = events.last().expect("events");
+    assert_eq!(last["type"], "end", "{last}");
+    let setpoints = events
+        .iter()
+        .filter(|e| e["type"] == "setpoints")
+        .flat_map(|e| e["setpoints"].as_array().cloned().unwrap_or_default());
+    let mut count = 0;
+    for sp in setpoints {
+        let lift = sp["joints"][0].as_f64().expect("lift");
+        assert!((-0.3..=0.3).contains(&lift), "{sp}");
+        count += 1;
+    }
+    assert_eq!(
+        count, 801,
+        "t = 0 to 4 s at 5 ms; the rest setpoint comes in `end`"
+    );
     let robots: Value = client()
         .get(server.url("/v1/robots"))
         .send()

@@ -221,6 +221,9 @@ pub struct PlanDoc {
     robot: String,
     /// Joint names, base first.
     joint_names: Vec<String>,
+    /// Unit of each joint's positions, base first: `rad`, or `m` for a prismatic joint;
+    /// its velocities and velocity limits are that unit per second.
+    joint_units: Vec<String>,
     /// Solver used (`bas`, `dls`).
     algorithm: String,
     /// Seed used: replay it for the same trajectory bit for bit.
@@ -243,7 +246,8 @@ pub struct SampleDoc {
     t: f64,
     /// Joint angles (rad).
     joints: Vec<f64>,
-    /// Joint velocities over the step into this sample (rad/s); 0 at t = 0.
+    /// Joint velocities over the step into this sample (rad/s, m/s for a prismatic
+    /// joint); 0 at t = 0.
     velocities: Vec<f64>,
     /// Reached end-effector position (m).
     position: [f64; 3],
@@ -251,7 +255,7 @@ pub struct SampleDoc {
     target: [f64; 3],
     /// |target − position| (m).
     error: f64,
-    /// Velocity limit in force per joint (rad/s).
+    /// Velocity limit in force per joint (rad/s, m/s for a prismatic joint).
     velocity_limit: Vec<f64>,
     /// Whether the sample missed the error band within the round cap.
     flagged: bool,

@@ -148,11 +148,6 @@ impl SerialChain {
         self.segments.len()
     }
 
-    /// How each joint moves, base first.
-    pub fn motions(&self) -> impl Iterator<Item = Motion> + '_ {
-        self.segments.iter().map(|s| s.motion)
-    }
-
     /// End-effector position for joint values `q` (rad or m).
     #[inline]
     pub fn position(&self, q: &[f64]) -> Vector3<f64> {

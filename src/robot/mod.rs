@@ -33,6 +33,16 @@ pub enum JointKind {
     Prismatic,
 }
 
+impl JointKind {
+    /// Unit of the joint's positions (`rad` or `m`); its speeds are that per second.
+    pub fn unit(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "rad",
+            JointKind::Prismatic => "m",
+        }
+    }
+}
+
 /// One joint, in radians (revolute) or metres (prismatic).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
@@ -108,6 +118,10 @@ impl Robot {
     pub fn joint_names(&self) -> Vec<String> {
         self.joints.iter().map(|j| j.name.clone()).collect()
     }
+    /// Unit of each joint's positions, base first (`rad` or `m`).
+    pub fn joint_units(&self) -> Vec<&'static str> {
+        self.joints.iter().map(|j| j.kind.unit()).collect()
+    }
     /// Position limits `[min, max]` per joint (rad or m; ±∞ when unbounded).
     pub fn joint_limits(&self) -> Vec<[f64; 2]> {
         self.joints.iter().map(|j| [j.min, j.max]).collect()
@@ -136,7 +150,7 @@ pub struct RobotInfo<'a> {
     pub name: &'a str,
     /// Number of joints.
     pub dof: usize,
-    /// Joints with limits (rad, rad/s).
+    /// Joints with limits (rad, rad/s; m, m/s for prismatic joints).
     pub joints: &'a [Joint],
     /// Home pose (rad).
     pub home: &'a [f64],

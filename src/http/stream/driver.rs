@@ -470,6 +470,7 @@ mod tests {
             Header {
                 robot: "test".into(),
                 joint_names: vec!["J1".into()],
+                joint_units: vec!["rad"],
                 algorithm: "bas",
                 seed: 0,
                 sample_interval: 0.1,
@@ -503,11 +504,7 @@ mod tests {
                 plan_id: "p".into(),
                 robot: "test".into(),
                 joint_names: vec!["J1".into()],
-                units: Units {
-                    t: "s",
-                    joints: "rad",
-                    velocities: "rad/s",
-                },
+                units: Units::of_joints(&["rad"]),
                 interval: grid.interval(),
                 sample_interval: 0.1,
                 setpoints: grid.len(),

@@ -45,10 +45,33 @@ impl AbortReason {
 pub struct Units {
     /// Unit of `t`.
     pub t: &'static str,
-    /// Unit of `joints`.
+    /// Unit of `joints`: `rad`, `m` (every joint prismatic), or `per_joint` when a robot
+    /// mixes revolute and prismatic joints.
     pub joints: &'static str,
-    /// Unit of `velocities`.
+    /// Unit of `velocities`: `rad/s`, `m/s` or `per_joint`.
     pub velocities: &'static str,
+    /// Unit of each joint's position, base first (`rad` or `m`; velocities per second).
+    pub per_joint: Vec<&'static str>,
+}
+
+impl Units {
+    /// The units of a robot whose joints' positions are in `per_joint`.
+    pub fn of_joints(per_joint: &[&'static str]) -> Self {
+        let all = |u: &str| per_joint.iter().all(|&p| p == u);
+        let (joints, velocities) = if all("m") {
+            ("m", "m/s")
+        } else if all("rad") {
+            ("rad", "rad/s")
+        } else {
+            ("per_joint", "per_joint")
+        };
+        Self {
+            t: "s",
+            joints,
+            velocities,
+            per_joint: per_joint.to_vec(),
+        }
+    }
 }
 
 /// What a stream carries, sent first.
