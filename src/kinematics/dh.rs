@@ -13,7 +13,7 @@
 
 use super::sin_cos;
 use crate::robot::MAX_JOINTS;
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 
 /// One link of a standard-DH chain, with the sine and cosine of its twist precomputed.
 #[derive(Debug, Clone, PartialEq)]
@@ -172,11 +172,7 @@ impl DhChain {
     /// Full pose of the last frame (the flange) in the base frame.
     pub fn pose(&self, q: &[f64]) -> Isometry3<f64> {
         let f = self.walk(q, true, |_, _| {});
-        let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[f.x, f.y, f.z]));
-        Isometry3::from_parts(
-            Translation3::from(f.p),
-            UnitQuaternion::from_rotation_matrix(&r),
-        )
+        super::pose_of(Matrix3::from_columns(&[f.x, f.y, f.z]), f.p)
     }
 
     /// Position Jacobian `∂p/∂q` written column by column into `columns` (one per joint),
@@ -190,11 +186,8 @@ impl DhChain {
             columns[i] = f.z;
             origins[i] = f.p;
         });
-        let p = f.p;
-        for (col, o) in columns.iter_mut().zip(&origins) {
-            *col = col.cross(&(p - o));
-        }
-        p
+        super::revolute_columns(columns, &origins, f.p, |_| true);
+        f.p
     }
 }
 

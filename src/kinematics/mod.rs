@@ -14,7 +14,32 @@ pub use dh::{DhChain, DhLink};
 pub use serial::{Motion, SerialChain, SerialChainBuilder};
 pub use sincos::sin_cos;
 
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+/// The pose with rotation matrix `r` (orthonormal by construction) and origin `t`.
+fn pose_of(r: Matrix3<f64>, t: Vector3<f64>) -> Isometry3<f64> {
+    let r = Rotation3::from_matrix_unchecked(r);
+    Isometry3::from_parts(
+        Translation3::from(t),
+        UnitQuaternion::from_rotation_matrix(&r),
+    )
+}
+
+/// Turns the joint axes in `columns` into position-Jacobian columns for the end effector
+/// at `p`: `z × (p − o)` for a revolute joint whose axis passes through `o`. A prismatic
+/// joint's column is its axis itself, left as it is.
+fn revolute_columns(
+    columns: &mut [Vector3<f64>],
+    origins: &[Vector3<f64>],
+    p: Vector3<f64>,
+    revolute: impl Fn(usize) -> bool,
+) {
+    for (i, (col, o)) in columns.iter_mut().zip(origins).enumerate() {
+        if revolute(i) {
+            *col = col.cross(&(p - o));
+        }
+    }
+}
 
 /// A robot's kinematic chain.
 #[derive(Debug, Clone, PartialEq)]

@@ -10,7 +10,7 @@
 
 use super::sin_cos;
 use crate::robot::MAX_JOINTS;
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 /// How a joint moves its child: turns about its z axis (rad) or slides along it (m).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -183,11 +183,7 @@ impl SerialChain {
     /// Full pose of the end-effector frame in the base frame.
     pub fn pose(&self, q: &[f64]) -> Isometry3<f64> {
         let f = self.walk(q, |_, _| {});
-        let r = Rotation3::from_matrix_unchecked(f.r);
-        Isometry3::from_parts(
-            Translation3::from(f.t),
-            UnitQuaternion::from_rotation_matrix(&r),
-        )
+        super::pose_of(f.r, f.t)
     }
 
     /// Position Jacobian `∂p/∂q` into `columns`, returning the end-effector position.
@@ -202,11 +198,9 @@ impl SerialChain {
                 origins[i] = f.t;
             })
             .t;
-        for ((col, o), seg) in columns.iter_mut().zip(&origins).zip(&self.segments) {
-            if seg.motion == Motion::Revolute {
-                *col = col.cross(&(p - o));
-            }
-        }
+        super::revolute_columns(columns, &origins, p, |i| {
+            self.segments[i].motion == Motion::Revolute
+        });
         p
     }
 }
