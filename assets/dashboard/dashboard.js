@@ -209,8 +209,21 @@ function chart(id, series, data, scales, yLabel, yValues) {
   return state.charts[id];
 }
 
+// Joint series with their units: revolute joints are in rad, prismatic ones in m. A
+// robot mixing both gets the unit in each legend entry and both on the axis.
+function jointSeries(names, units) {
+  const u = units && units.length === names.length ? units : names.map(() => "rad");
+  const mixed = u.some((x) => x !== u[0]);
+  return {
+    series: names.map((n, i) => ({ label: mixed ? `${n} (${u[i]})` : n, stroke: COLORS[i % COLORS.length] })),
+    axis: mixed ? [...new Set(u)].join(", ") : u[0] || "rad",
+    units: u,
+  };
+}
+
 function renderVelocity(plan) {
   const i = Number($("velocity-joint").value || 0);
+  const unit = jointSeries(plan.joint_names, plan.joint_units).units[i];
   const t = plan.samples.map((s) => s.t);
   const v = plan.samples.map((s) => s.velocities[i]);
   const lim = plan.samples.map((s) => s.velocity_limit[i]);
@@ -218,7 +231,7 @@ function renderVelocity(plan) {
     { label: `${plan.joint_names[i]} velocity`, stroke: COLORS[0] },
     { label: "+limit", stroke: "#d1242f", dash: [6, 4] },
     { label: "−limit", stroke: "#d1242f", dash: [6, 4] },
-  ], [t, v, lim, lim.map((x) => -x)], null, "rad/s");
+  ], [t, v, lim, lim.map((x) => -x)], null, `${unit}/s`);
 }
 
 function render(plan) {
@@ -233,8 +246,9 @@ function render(plan) {
   const err = plan.samples.map((s) => (s.error > 0 ? s.error : null));
   const exp = (u, vals) => vals.map((v) => (v == null ? "" : v.toExponential(0)));
   chart("chart-error", [{ label: "error", stroke: COLORS[1] }], [t, err], { y: { distr: 3 } }, "m", exp);
-  chart("chart-joints", plan.joint_names.map((n, i) => ({ label: n, stroke: COLORS[i % COLORS.length] })),
-    [t].concat(plan.joint_names.map((_, i) => plan.samples.map((s) => s.joints[i]))), null, "rad");
+  const joints = jointSeries(plan.joint_names, plan.joint_units);
+  chart("chart-joints", joints.series,
+    [t].concat(plan.joint_names.map((_, i) => plan.samples.map((s) => s.joints[i]))), null, joints.axis);
   const sel = $("velocity-joint");
   sel.replaceChildren(...plan.joint_names.map((n, i) => new Option(n, String(i))));
   renderVelocity(plan);
@@ -243,11 +257,11 @@ function render(plan) {
 
 // ---- live streams -------------------------------------------------------------------
 
-function liveChart(names) {
+function liveChart(names, units) {
   state.live.t = [];
   state.live.q = names.map(() => []);
-  chart("chart-live", names.map((n, i) => ({ label: n, stroke: COLORS[i % COLORS.length] })),
-    [[]].concat(names.map(() => [])), null, "rad");
+  const joints = jointSeries(names, units);
+  chart("chart-live", joints.series, [[]].concat(names.map(() => [])), null, joints.axis);
 }
 
 function setLive(field, value) {
@@ -261,7 +275,7 @@ function onEvent(ev) {
     live.start = now; live.lead = ev.lead; live.total = ev.setpoints;
     live.count = 0; live.late = 0;
     setLive("live-state", "streaming");
-    liveChart(ev.joint_names);
+    liveChart(ev.joint_names, ev.units && ev.units.per_joint);
     return;
   }
   const batch = ev.type === "setpoints" ? ev.setpoints : ev.type === "end" ? [ev.setpoint] : [];
