@@ -45,10 +45,10 @@ pub struct Summary {
     pub max_velocity_ratio: f64,
     /// Steps × joints whose velocity exceeds the limit in force; always 0.
     pub velocity_violations: u64,
-    /// Largest single-sample joint move (rad).
+    /// Largest single-sample joint move (rad; m for a prismatic joint).
     pub max_joint_step: f64,
     /// RMS of `(θ̇_k − θ̇_{k−1}) / Ts` over consecutive planned steps and all joints
-    /// (rad/s²); the start from rest is not counted.
+    /// (rad/s², m/s² for a prismatic joint); the start from rest is not counted.
     pub rms_joint_acceleration: f64,
     /// Samples where the error band could not be met within the round cap.
     pub flagged_samples: u64,

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Compares two basplan binaries on the same request, alternating plans so that both see
+# the same machine load: the median of each one's own `solve_ms` and their ratio.
+# Usage: benches/ab-binaries.sh OLD_BINARY NEW_BINARY [REQUEST] [ROUNDS]
+# (e.g. OLD built from an earlier commit in a second clone, NEW = target/release/basplan).
+set -euo pipefail
+old=$1 new=$2
+req=${3:-$(dirname "$0")/../examples/paper-case2-iiwa7.json}
+rounds=${4:-40}
+for _ in $(seq "$rounds"); do
+  for side in old new; do
+    echo "$side $("${!side}" plan "$req" --summary | python3 -c 'import json,sys; print(json.load(sys.stdin)["solve_ms"])')"
+  done
+done | python3 -c '
+import statistics, sys
+ms = {"old": [], "new": []}
+for line in sys.stdin:
+    side, v = line.split()
+    ms[side].append(float(v))
+o, n = statistics.median(ms["old"]), statistics.median(ms["new"])
+k = len(ms["old"])
+print(f"old {o:.3f} ms  new {n:.3f} ms  new/old {n / o:.3f}  ({k} plans each)")'
