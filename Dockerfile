@@ -26,6 +26,8 @@ RUN apt-get update \
 COPY --from=build /src/target/release/basplan /usr/local/bin/basplan
 USER basplan
 # Listen on every interface inside the container; publish the port to choose who reaches it.
+# Your own robot files: mount a folder and name it, e.g.
+#   docker run -v "$PWD/my_robots:/robots:ro" -e BASPLAN_ROBOTS_DIR=/robots -p 8080:8080 basplan
 ENV BASPLAN_BIND=0.0.0.0:8080 \
     BASPLAN_LOG_FORMAT=json
 EXPOSE 8080
