@@ -298,3 +298,28 @@ fn every_urdf_problem_is_a_422_naming_it() {
     let req = with(finger, json!({"tip_link": "tool"}));
     assert_eq!(post(&server, &req).status(), StatusCode::CREATED);
 }
+
+#[test]
+fn a_urdf_robot_streams_as_it_plans() {
+    let server = Server::start(config());
+    let resp = client()
+        .post(server.url("/v1/streams?pace=asap"))
+        .header("Accept", "application/x-ndjson")
+        .json(&scara("bas"))
+        .send()
+        .expect("POST /v1/streams");
+    assert_eq!(resp.status(), StatusCode::CREATED);
+    let text = resp.text().expect("stream");
+    let events: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("NDJSON"))
+        .collect();
+    assert_eq!(events[0]["robot"], "scara-lift");
+    assert_eq!(
+        events[0]["units"]["per_joint"],
+        json!(["m", "rad", "rad", "rad"])
+    );
+    let end = events.last().expect("events");
+    assert_eq!(end["type"], "end", "{end}");
+    assert_eq!(end["setpoint"]["velocities"], json!([0.0, 0.0, 0.0, 0.0]));
+}

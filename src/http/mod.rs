@@ -131,6 +131,23 @@ impl AppState {
     fn is_shutting_down(&self) -> bool {
         *self.shutdown.borrow()
     }
+
+    /// Validates a plan request into a task. A URDF robot is an XML document of up to the
+    /// body limit, whose parse takes a few hundred milliseconds per megabyte: such a
+    /// request is validated on a blocking thread, not on the runtime that paces streams.
+    /// The outer error is that thread failing; the inner one the request's problems.
+    async fn task(
+        &self,
+        request: crate::PlanRequest,
+    ) -> Result<Result<crate::Task, crate::ValidationError>, problem::Problem> {
+        if !matches!(request.robot, crate::task::RobotRef::Urdf(_)) {
+            return Ok(request.validate(&self.library, &self.config.limits));
+        }
+        let (library, limits) = (self.library.clone(), self.config.limits.clone());
+        tokio::task::spawn_blocking(move || request.validate(&library, &limits))
+            .await
+            .map_err(|e| problem::Problem::internal(format!("validation stopped: {e}")))
+    }
 }
 
 /// The routes and their OpenAPI document, from one definition. `guard` wraps the `/v1`

@@ -74,8 +74,9 @@ pub async fn create_comparison(
 ) -> Result<Json<Report>, Problem> {
     let options = body.options.unwrap_or_default();
     options.validate().map_err(|e| e.prefixed("/options"))?;
-    body.request
-        .validate(&st.library, &st.config.limits)
+    // Checked here for an early 422; `compare` validates again on the worker.
+    st.task(body.request.clone())
+        .await?
         .map_err(|e| e.prefixed("/request"))?;
     let (library, limits, request) = (st.library.clone(), st.config.limits.clone(), body.request);
     let report = st

@@ -38,7 +38,7 @@ pub async fn create_plan(
     format: Format,
     Body(request): Body<PlanRequest>,
 ) -> Result<Response, Problem> {
-    let task = request.validate(&st.library, &st.config.limits)?;
+    let task = st.task(request).await??;
     let store = st.store.clone();
     let (rendered, id) = st
         .pool

@@ -102,7 +102,7 @@ pub async fn create_stream(
         )
         .into());
     }
-    let task = request.validate(&st.library, &st.config.limits)?;
+    let task = st.task(request).await??;
     let grid = options.grid(task.sample_interval(), task.samples(), config)?;
     let slot = take_slot(&st)?;
     let worker = st.pool.reserve()?;
