@@ -127,11 +127,6 @@ impl SerialChainBuilder {
         self
     }
 
-    /// Number of joints so far.
-    pub fn dof(&self) -> usize {
-        self.segments.len()
-    }
-
     /// The chain, with the end effector at `tool_point` in the current frame.
     pub fn finish(&self, tool_point: Vector3<f64>) -> SerialChain {
         let tip = self.pending * Translation3::from(tool_point);
