@@ -1,5 +1,7 @@
 //! The command line, run as a real process.
 
+mod common;
+
 use std::process::Command;
 
 fn basplan(args: &[&str]) -> std::process::Output {
@@ -80,16 +82,7 @@ fn robots_lists_the_built_in_library() {
         .iter()
         .map(|r| r["id"].as_str().unwrap_or(""))
         .collect();
-    assert_eq!(
-        ids,
-        [
-            "five-link-planar",
-            "kuka-iiwa7-r800",
-            "kuka-iiwa14-r820",
-            "franka-panda",
-            "ur5e"
-        ]
-    );
+    assert_eq!(ids, common::BUILT_IN_IDS);
     assert_eq!(v[1]["dof"], 7);
     assert_eq!(v[1]["joints"][0]["name"], "A1");
     assert!(
@@ -167,6 +160,6 @@ fn robots_lists_the_robots_dir_too() {
         .iter()
         .filter_map(|r| r["id"].as_str())
         .collect();
-    assert_eq!(ids.len(), 7, "{ids:?}");
-    assert_eq!(&ids[5..], ["iiwa7-with-tool", "scara-lift"]);
+    assert_eq!(ids[..5], common::BUILT_IN_IDS);
+    assert_eq!(ids[5..], ["iiwa7-with-tool", "scara-lift"]);
 }

@@ -12,7 +12,7 @@ use serde_json::{Value, json};
 use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::time::Duration;
-use support::api::{client, invalid, post, problem};
+use support::api::{client, get_json, invalid, post, problem};
 use support::server::{Server, config, long_request, paper_case2};
 
 /// Sends a 2 MiB POST (with Content-Length, or chunked) on a raw connection, ignoring
@@ -175,12 +175,7 @@ fn plans_come_as_csv_when_asked() {
 #[test]
 fn robots_health_readiness_and_metrics() {
     let server = Server::start(config());
-    let robots: Value = client()
-        .get(server.url("/v1/robots"))
-        .send()
-        .expect("robots")
-        .json()
-        .expect("JSON");
+    let robots = get_json(&server, "/v1/robots");
     let ids: Vec<&str> = robots
         .as_array()
         .expect("list")

@@ -8,7 +8,7 @@ mod support;
 use nalgebra::Vector3;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
-use support::api::{client, invalid, post};
+use support::api::{client, get_json, invalid, post};
 use support::server::{Server, config};
 
 fn data(file: &str) -> String {
@@ -54,27 +54,14 @@ fn plans(server: &Server, req: &Value) -> Value {
 #[test]
 fn every_built_in_robot_plans_a_small_circle() {
     let server = Server::start(config());
-    let robots: Value = client()
-        .get(server.url("/v1/robots"))
-        .send()
-        .and_then(|r| r.json())
-        .expect("robots");
+    let robots = get_json(&server, "/v1/robots");
     let ids: Vec<&str> = robots
         .as_array()
         .expect("list")
         .iter()
         .map(|r| r["id"].as_str().expect("id"))
         .collect();
-    assert_eq!(
-        ids,
-        [
-            "five-link-planar",
-            "kuka-iiwa7-r800",
-            "kuka-iiwa14-r820",
-            "franka-panda",
-            "ur5e"
-        ]
-    );
+    assert_eq!(ids, common::BUILT_IN_IDS);
     let lib = common::library();
     for id in ids {
         let robot = lib.get(id).expect("robot");
@@ -166,13 +153,11 @@ fn prismatic_and_continuous_joints_plan_in_every_solver() {
         count, 801,
         "t = 0 to 4 s at 5 ms; the rest setpoint comes in `end`"
     );
-    let robots: Value = client()
-        .get(server.url("/v1/robots"))
-        .send()
-        .and_then(|r| r.json())
-        .expect("robots");
+    let robots = get_json(&server, "/v1/robots");
     assert!(
-        robots.as_array().is_some_and(|r| r.len() == 5),
+        robots
+            .as_array()
+            .is_some_and(|r| r.len() == common::BUILT_IN_IDS.len()),
         "inline robots are not stored"
     );
 }

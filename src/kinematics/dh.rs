@@ -235,22 +235,9 @@ mod tests {
             DhLink::new(0.0, 0.0, -FRAC_PI_2, 0.0),
             DhLink::new(0.126, 0.0, 0.0, 0.0),
         ]);
-        let q = [0.3, 0.7, -0.4, 1.2, 0.5];
-        let mut cols = vec![Vector3::zeros(); 5];
-        let p = chain.position_jacobian(&q, &mut cols);
-        assert!((p - chain.position(&q)).norm() < 1e-14);
-        let h = 1e-6;
-        for i in 0..5 {
-            let mut qp = q;
-            let mut qm = q;
-            qp[i] += h;
-            qm[i] -= h;
-            let fd = (chain.position(&qp) - chain.position(&qm)) / (2.0 * h);
-            assert!(
-                (fd - cols[i]).norm() < 1e-8,
-                "column {i}: {fd} vs {}",
-                cols[i]
-            );
-        }
+        crate::kinematics::assert_jacobian_matches_differences(
+            &crate::kinematics::Chain::Dh(chain),
+            &[0.3, 0.7, -0.4, 1.2, 0.5],
+        );
     }
 }

@@ -41,6 +41,23 @@ fn revolute_columns(
     }
 }
 
+/// Test check shared by both chain forms: the Jacobian's columns equal central finite
+/// differences of the position at `q`, and its returned position equals `position`.
+#[cfg(test)]
+fn assert_jacobian_matches_differences(chain: &Chain, q: &[f64]) {
+    let mut cols = vec![Vector3::zeros(); q.len()];
+    let p = chain.position_jacobian(q, &mut cols);
+    assert!((p - chain.position(q)).norm() < 1e-14);
+    let h = 1e-6;
+    for (i, col) in cols.iter().enumerate() {
+        let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+        qp[i] += h;
+        qm[i] -= h;
+        let fd = (chain.position(&qp) - chain.position(&qm)) / (2.0 * h);
+        assert!((fd - col).norm() < 1e-8, "column {i}: {fd} vs {col}");
+    }
+}
+
 /// A robot's kinematic chain.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Chain {

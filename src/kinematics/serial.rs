@@ -232,20 +232,10 @@ mod tests {
         let q = [0.4, -0.8, 0.12, 1.3];
         let p = chain.position(&q);
         assert!((p - chain.pose(&q).translation.vector).norm() < 1e-14);
-        let mut cols = vec![Vector3::zeros(); 4];
-        assert!((chain.position_jacobian(&q, &mut cols) - p).norm() < 1e-14);
-        let h = 1e-6;
-        for i in 0..4 {
-            let (mut qp, mut qm) = (q, q);
-            qp[i] += h;
-            qm[i] -= h;
-            let fd = (chain.position(&qp) - chain.position(&qm)) / (2.0 * h);
-            assert!(
-                (fd - cols[i]).norm() < 1e-8,
-                "column {i}: {fd} vs {}",
-                cols[i]
-            );
-        }
+        crate::kinematics::assert_jacobian_matches_differences(
+            &crate::kinematics::Chain::Serial(chain),
+            &q,
+        );
     }
 
     #[test]

@@ -52,7 +52,7 @@ fn parse(file: &str, text: &str) -> Result<Robot, String> {
     } else {
         let value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| format!("{file}: {e}"))?;
-        if value.get("urdf").is_some() {
+        if UrdfRobot::describes(&value) {
             let urdf: UrdfRobot =
                 serde_json::from_value(value).map_err(|e| format!("{file}: {e}"))?;
             urdf.validate_as(Some(stem))

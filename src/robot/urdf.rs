@@ -114,6 +114,12 @@ impl Outline {
 }
 
 impl UrdfRobot {
+    /// Whether a JSON robot object (inline in a request, or a robot file) is a URDF robot
+    /// rather than a DH description: it has a `urdf` member.
+    pub fn describes(value: &serde_json::Value) -> bool {
+        value.get("urdf").is_some()
+    }
+
     /// Checks the document and the chain and builds the robot; errors point into this
     /// object (`/urdf`, `/base_link`, `/tip_link`, `/tip_offset`). The robot's id is made
     /// from the URDF's `name`.

@@ -70,9 +70,7 @@ impl<'de> Deserialize<'de> for RobotRef {
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RobotRef, A::Error> {
                 let object =
                     serde_json::Map::deserialize(de::value::MapAccessDeserializer::new(map))?;
-                let value = serde_json::Value::Object(object);
-                let urdf = value.get("urdf").is_some();
-                robot_object(value, urdf).map_err(de::Error::custom)
+                robot_object(serde_json::Value::Object(object)).map_err(de::Error::custom)
             }
         }
         d.deserialize_any(RefVisitor)
@@ -80,8 +78,8 @@ impl<'de> Deserialize<'de> for RobotRef {
 }
 
 /// An inline robot object as the variant its members say it is.
-fn robot_object(value: serde_json::Value, urdf: bool) -> serde_json::Result<RobotRef> {
-    Ok(if urdf {
+fn robot_object(value: serde_json::Value) -> serde_json::Result<RobotRef> {
+    Ok(if UrdfRobot::describes(&value) {
         RobotRef::Urdf(Box::new(serde_json::from_value(value)?))
     } else {
         RobotRef::Inline(Box::new(serde_json::from_value(value)?))
@@ -374,8 +372,8 @@ fn path_variant_error(path: &serde_json::Value) -> Option<crate::ValidationError
 
 /// The error inside an inline robot object, with its exact pointer.
 fn robot_variant_error(robot: &serde_json::Value) -> Option<crate::ValidationError> {
-    let object = robot.as_object()?;
-    if object.contains_key("urdf") {
+    robot.as_object()?;
+    if UrdfRobot::describes(robot) {
         typed::<UrdfRobot>(robot, "/robot").err()
     } else {
         typed::<RobotDescription>(robot, "/robot").err()

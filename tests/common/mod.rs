@@ -7,6 +7,15 @@ use basplan::{Limits, PlanRequest, RobotLibrary, Task, Trajectory};
 use serde_json::Value;
 use std::sync::atomic::AtomicBool;
 
+/// The built-in robots' ids, in library order.
+pub const BUILT_IN_IDS: [&str; 5] = [
+    "five-link-planar",
+    "kuka-iiwa7-r800",
+    "kuka-iiwa14-r820",
+    "franka-panda",
+    "ur5e",
+];
+
 pub fn library() -> RobotLibrary {
     RobotLibrary::built_in().expect("built-in robots load")
 }

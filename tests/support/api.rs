@@ -14,6 +14,15 @@ pub fn client() -> Client {
         .expect("client")
 }
 
+/// GETs `path` and reads its JSON body.
+pub fn get_json(server: &Server, path: &str) -> Value {
+    client()
+        .get(server.url(path))
+        .send()
+        .and_then(|r| r.json())
+        .unwrap_or_else(|e| panic!("GET {path}: {e}"))
+}
+
 pub fn post(server: &Server, body: &Value) -> Response {
     client()
         .post(server.url("/v1/plans"))
