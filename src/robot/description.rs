@@ -79,7 +79,7 @@ pub struct DhRow {
 
 /// One joint's name and limits as a datasheet gives them: each limit in degrees or in
 /// radians, not both.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct JointDescription {
@@ -105,15 +105,33 @@ pub struct JointDescription {
     pub max_speed_rad_s: Option<f64>,
 }
 
+/// One quantity a file may give in degrees or in radians: each unit's field and value.
+struct DegOrRad<'a> {
+    deg: (&'a str, Option<f64>),
+    rad: (&'a str, Option<f64>),
+}
+
+impl DegOrRad<'_> {
+    /// The field the file used, for pointers (the degree field when it used neither).
+    fn field(&self) -> &str {
+        if self.rad.1.is_some() {
+            self.rad.0
+        } else {
+            self.deg.0
+        }
+    }
+}
+
 /// Reads one quantity given in degrees or in radians (exactly one of them) as radians,
-/// within `±max_deg`; records the problem at the field that is wrong.
+/// within `±max_deg`; records the problem at the field that is wrong. `Some(None)` when
+/// neither is given.
 fn degrees_or_radians(
     p: &mut Problems,
     at: &dyn Fn(&str) -> String,
-    (deg_field, deg): (&str, Option<f64>),
-    (rad_field, rad): (&str, Option<f64>),
+    q: &DegOrRad,
     max_deg: f64,
 ) -> Option<Option<f64>> {
+    let ((deg_field, deg), (rad_field, rad)) = (q.deg, q.rad);
     match (deg, rad) {
         (Some(_), Some(_)) => {
             p.push(
@@ -200,55 +218,39 @@ impl RobotDescription {
             if self.joints[..i].iter().any(|o| o.name == j.name) {
                 p.push(at("name"), format!("duplicates joint name '{}'", j.name));
             }
-            let lo = degrees_or_radians(
-                p,
-                &at,
-                ("min_deg", j.min_deg),
-                ("min_rad", j.min_rad),
-                MAX_ANGLE_DEG,
-            );
-            let hi = degrees_or_radians(
-                p,
-                &at,
-                ("max_deg", j.max_deg),
-                ("max_rad", j.max_rad),
-                MAX_ANGLE_DEG,
-            );
-            let speed = degrees_or_radians(
-                p,
-                &at,
-                ("max_speed_deg_s", j.max_speed_deg_s),
-                ("max_speed_rad_s", j.max_speed_rad_s),
-                MAX_SPEED_DEG_S,
-            );
+            let min = DegOrRad {
+                deg: ("min_deg", j.min_deg),
+                rad: ("min_rad", j.min_rad),
+            };
+            let max = DegOrRad {
+                deg: ("max_deg", j.max_deg),
+                rad: ("max_rad", j.max_rad),
+            };
+            let max_speed = DegOrRad {
+                deg: ("max_speed_deg_s", j.max_speed_deg_s),
+                rad: ("max_speed_rad_s", j.max_speed_rad_s),
+            };
+            let lo = degrees_or_radians(p, &at, &min, MAX_ANGLE_DEG);
+            let hi = degrees_or_radians(p, &at, &max, MAX_ANGLE_DEG);
+            let speed = degrees_or_radians(p, &at, &max_speed, MAX_SPEED_DEG_S);
             let (lo, hi) = match (lo, hi) {
                 (Some(Some(lo)), Some(Some(hi))) => (lo, hi),
                 (Some(None), _) | (_, Some(None)) => {
-                    let missing = if lo == Some(None) { "min" } else { "max" };
+                    let missing = if lo == Some(None) { &min } else { &max };
                     p.push(
-                        at(&format!("{missing}_deg")),
-                        format!("is required (or {missing}_rad)"),
+                        at(missing.deg.0),
+                        format!("is required (or {})", missing.rad.0),
                     );
                     continue;
                 }
                 _ => continue,
             };
             if lo >= hi {
-                let field = if j.max_rad.is_some() {
-                    "max_rad"
-                } else {
-                    "max_deg"
-                };
-                p.push(at(field), "must be greater than the lower limit");
+                p.push(at(max.field()), "must be greater than the lower limit");
             }
             let speed = match speed {
                 Some(Some(s)) if s <= 0.0 => {
-                    let field = if j.max_speed_rad_s.is_some() {
-                        "max_speed_rad_s"
-                    } else {
-                        "max_speed_deg_s"
-                    };
-                    p.push(at(field), "must be > 0");
+                    p.push(at(max_speed.field()), "must be > 0");
                     continue;
                 }
                 Some(s) => s,
