@@ -14,7 +14,9 @@
 //!
 //! Run: `cargo bench --bench http`.
 
-#[path = "../tests/support/server.rs"]
+// Shared with the tests, which use more of it than a benchmark does.
+#[allow(dead_code)]
+#[path = "../tests/it/support/server.rs"]
 mod server;
 
 use basplan::http::Config;

@@ -17,9 +17,12 @@
 //!
 //! Run: `cargo bench --bench stream`.
 
-#[path = "../tests/support/server.rs"]
+// Shared with the tests, which use more of it than a benchmark does.
+#[allow(dead_code)]
+#[path = "../tests/it/support/server.rs"]
 mod server;
-#[path = "../tests/support/stream_client.rs"]
+#[allow(dead_code)]
+#[path = "../tests/it/support/stream_client.rs"]
 mod stream_client;
 
 use basplan::http::{Config, StreamConfig};

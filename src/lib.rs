@@ -10,16 +10,17 @@ pub mod compare;
 #[cfg(feature = "server")]
 pub mod http;
 pub mod kinematics;
+mod names;
 pub mod plan;
 pub mod robot;
 pub mod setpoints;
 pub mod solve;
 pub mod task;
 pub mod trajectory;
-mod validation;
+pub mod validation;
 
 pub use plan::{PlanError, plan, plan_with};
 pub use robot::{Robot, RobotInfo, RobotLibrary};
-pub use task::{Limits, PlanRequest, Task};
+pub use task::{PlanRequest, Task};
 pub use trajectory::{Summary, Trajectory};
-pub use validation::{FieldError, ValidationError};
+pub use validation::{FieldError, Limits, ValidationError};

@@ -23,21 +23,12 @@ use std::time::Instant;
 const MARGIN: f64 = 4e-9;
 
 /// Why a plan did not finish.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum PlanError {
     /// The caller raised the cancellation flag.
+    #[error("the plan was cancelled")]
     Cancelled,
 }
-
-impl std::fmt::Display for PlanError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            PlanError::Cancelled => f.write_str("the plan was cancelled"),
-        }
-    }
-}
-
-impl std::error::Error for PlanError {}
 
 /// Plans the whole task. Checks `cancel` before every sample and every solver round, so a
 /// caller can stop a long plan within one round's work.
@@ -148,4 +139,78 @@ pub fn plan_with(
     counters.solve_ms = started.elapsed().as_secs_f64() * 1e3;
     traj.finish(task.steady_state_from, counters);
     Ok(traj)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Limits, PlanRequest, RobotLibrary};
+    use serde_json::json;
+
+    fn task(solver: serde_json::Value) -> Task {
+        let request = json!({
+            "robot": "kuka-iiwa7-r800",
+            "path": {"type": "line", "from": [0.4, 0.3, 1.0], "to": [0.38, 0.3, 0.98]},
+            "duration": 1.0, "sample_interval": 0.1,
+            "velocity_limit": {"h": 0.5, "w": 0.1, "omega": 2.0},
+            "initial_joints": [0.355061, 0.230889, 0.338905, -0.594836, 0.319487, 0.830641, 0.0],
+            "solver": solver
+        });
+        PlanRequest::from_value(&request)
+            .expect("request")
+            .validate(
+                &RobotLibrary::built_in().expect("robots"),
+                &Limits::default(),
+            )
+            .expect("task")
+    }
+
+    #[test]
+    fn sample_zero_is_the_start_and_every_step_stays_in_its_box() {
+        let t = task(json!({"seed": 3}));
+        let mut seen = Vec::new();
+        let traj = plan_with(&t, &AtomicBool::new(false), |q, limit| {
+            seen.push((q.to_vec(), limit.to_vec()));
+        })
+        .expect("plan");
+        assert_eq!(traj.len(), 11);
+        assert_eq!(seen.len(), 11, "every accepted sample is reported");
+        assert_eq!(traj.joints(0), t.initial_joints.as_slice());
+        for (k, (joints, limits)) in seen.iter().enumerate().skip(1) {
+            let phi = 0.5 + 0.1 * (2.0 * t.time(k - 1)).sin();
+            for (i, j) in t.robot.joints().iter().enumerate() {
+                let step = (traj.joints(k)[i] - traj.joints(k - 1)[i]).abs();
+                let limit = j.max_speed.map_or(phi, |c| phi.min(c));
+                assert!(step <= 0.1 * limit, "step {k} joint {i}: {step}");
+                assert_eq!(limits[i], traj.velocity_limit(k)[i]);
+            }
+            assert_eq!(joints, traj.joints(k));
+        }
+    }
+
+    #[test]
+    fn a_raised_flag_stops_the_plan_before_the_first_step() {
+        let t = task(json!({"algorithm": "dls"}));
+        assert_eq!(
+            plan(&t, &AtomicBool::new(true)).err(),
+            Some(PlanError::Cancelled)
+        );
+    }
+
+    #[test]
+    fn a_deterministic_solver_stops_retrying_a_sample_that_does_not_improve() {
+        // DLS after a target running away out of reach: every sample is worse than the
+        // one before, so none is accepted; each stops after its first round that does not
+        // improve instead of spending the round cap.
+        let mut t = task(json!({"algorithm": "dls", "max_rounds": 50}));
+        let away = (0..11).map(|k| nalgebra::Vector3::new(5.0 + k as f64, 0.0, 0.0));
+        t.path = crate::task::Path::Samples(away.collect());
+        let traj = plan(&t, &AtomicBool::new(false)).expect("plan");
+        assert!(
+            traj.summary().rounds <= 10 * 2,
+            "{} rounds",
+            traj.summary().rounds
+        );
+        assert_eq!(traj.summary().flagged_samples, 10);
+    }
 }

@@ -18,6 +18,7 @@
 //! position one interval later with zero velocity: the stream ends at rest.
 
 use crate::Trajectory;
+use crate::robot::JointRange;
 use serde::Serialize;
 
 /// Fraction of a sample interval under which a grid time counts as on a sample, so that
@@ -204,6 +205,7 @@ impl Grid {
 
 /// One setpoint as a gateway gets it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct Setpoint {
     /// Sequence number, from 0, without gaps.
     pub seq: u64,
@@ -229,12 +231,12 @@ pub struct Fault {
 /// step from the previous setpoint within what the velocity limit in force allows.
 #[derive(Debug, Clone)]
 pub struct Guard {
-    limits: Vec<[f64; 2]>,
+    limits: Vec<JointRange>,
 }
 
 impl Guard {
-    /// A guard for joints with position limits `[min, max]`.
-    pub fn new(limits: Vec<[f64; 2]>) -> Self {
+    /// A guard for joints with these position limits.
+    pub fn new(limits: Vec<JointRange>) -> Self {
         Self { limits }
     }
 
@@ -255,11 +257,12 @@ impl Guard {
                 self.limits.len()
             ));
         }
-        for (i, (&q, &[lo, hi])) in joints.iter().zip(&self.limits).enumerate() {
+        for (i, (&q, range)) in joints.iter().zip(&self.limits).enumerate() {
+            let (lo, hi) = (range.min, range.max);
             if !q.is_finite() {
                 return fault(format!("setpoint {seq}: joint {} is not finite", i + 1));
             }
-            if q < lo || q > hi {
+            if !range.contains(q) {
                 return fault(format!(
                     "setpoint {seq}: joint {} = {q} rad is outside its limits [{lo}, {hi}]",
                     i + 1
@@ -435,7 +438,11 @@ mod tests {
     }
 
     fn guard() -> Guard {
-        Guard::new(vec![[-10.0, 10.0], [-10.0, 10.0]])
+        let range = JointRange {
+            min: -10.0,
+            max: 10.0,
+        };
+        Guard::new(vec![range, range])
     }
 
     fn all(s: &GrowingSamples, interval: f64) -> Result<Vec<Setpoint>, Fault> {

@@ -1,8 +1,8 @@
 //! Errors for input that cannot become a task: each names the field by JSON pointer
 //! (RFC 6901) and says what limit it broke, so the CLI and the HTTP layer can report
-//! every problem of a request at once.
-
-use std::fmt;
+//! every problem of a request at once. The ranges checked here are typed values
+//! ([`Range`], [`Count`]) that the OpenAPI document reads too, so the documented bounds
+//! and the enforced ones are the same constants.
 
 /// One bad field: where it is and what is wrong with it.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
@@ -15,10 +15,20 @@ pub struct FieldError {
 }
 
 /// A request (or robot description) that failed validation, with every problem found.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}", summary(.errors))]
 pub struct ValidationError {
     /// The problems, in the order the fields were checked; never empty.
     pub errors: Vec<FieldError>,
+}
+
+/// `pointer: message; pointer: message`, the one-line form the CLI prints.
+fn summary(errors: &[FieldError]) -> String {
+    let parts: Vec<String> = errors
+        .iter()
+        .map(|e| format!("{}: {}", e.pointer, e.message))
+        .collect();
+    parts.join("; ")
 }
 
 impl ValidationError {
@@ -31,9 +41,7 @@ impl ValidationError {
             }],
         }
     }
-}
 
-impl ValidationError {
     /// The same errors with `prefix` put before every pointer, for a request nested in a
     /// larger body (e.g. `/request`).
     pub fn prefixed(mut self, prefix: &str) -> Self {
@@ -44,19 +52,160 @@ impl ValidationError {
     }
 }
 
-impl fmt::Display for ValidationError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (i, e) in self.errors.iter().enumerate() {
-            if i > 0 {
-                f.write_str("; ")?;
-            }
-            write!(f, "{}: {}", e.pointer, e.message)?;
+/// A closed or half-open interval of accepted numbers: `[lo, hi]`, or `(lo, hi]` when
+/// `lo_open`. The upper end is always included.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    /// Lower end.
+    pub lo: f64,
+    /// Whether `lo` itself is refused.
+    pub lo_open: bool,
+    /// Upper end, accepted.
+    pub hi: f64,
+}
+
+impl Range {
+    /// `[lo, hi]`.
+    pub const fn closed(lo: f64, hi: f64) -> Self {
+        Self {
+            lo,
+            lo_open: false,
+            hi,
         }
-        Ok(())
+    }
+
+    /// `(0, hi]`: a positive number up to `hi`.
+    pub const fn positive(hi: f64) -> Self {
+        Self {
+            lo: 0.0,
+            lo_open: true,
+            hi,
+        }
+    }
+
+    /// `(lo, hi]`.
+    pub const fn above(lo: f64, hi: f64) -> Self {
+        Self {
+            lo,
+            lo_open: true,
+            hi,
+        }
+    }
+
+    /// Whether `v` is a finite number inside the range.
+    pub fn contains(&self, v: f64) -> bool {
+        v.is_finite() && v <= self.hi && (v > self.lo || (!self.lo_open && v == self.lo))
+    }
+
+    /// The rule in words, e.g. `must be > 0 and <= 1000` or `must be within [1, 2]`.
+    pub fn rule(&self) -> String {
+        if self.lo_open && self.lo == 0.0 {
+            format!("must be > 0 and <= {}", self.hi)
+        } else if self.lo_open {
+            format!("must be > {} and <= {}", self.lo, self.hi)
+        } else {
+            format!("must be within [{}, {}]", self.lo, self.hi)
+        }
     }
 }
 
-impl std::error::Error for ValidationError {}
+/// An inclusive range of whole numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Count {
+    /// Smallest accepted.
+    pub lo: u64,
+    /// Largest accepted.
+    pub hi: u64,
+}
+
+impl Count {
+    /// `[lo, hi]`.
+    pub const fn new(lo: u64, hi: u64) -> Self {
+        Self { lo, hi }
+    }
+}
+
+/// A documented bound: the schema and property it applies to and its range, so that the
+/// OpenAPI document states exactly what validation enforces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Documented {
+    /// Component schema name (e.g. `PlanRequest`).
+    pub schema: &'static str,
+    /// Property of that schema.
+    pub property: &'static str,
+    /// The bound.
+    pub bound: Bound,
+}
+
+impl Documented {
+    /// A number range of `schema.property`.
+    pub const fn number(schema: &'static str, property: &'static str, range: Range) -> Self {
+        Self {
+            schema,
+            property,
+            bound: Bound::Number(range),
+        }
+    }
+
+    /// A whole-number range of `schema.property`.
+    pub const fn count(schema: &'static str, property: &'static str, range: Count) -> Self {
+        Self {
+            schema,
+            property,
+            bound: Bound::Count(range),
+        }
+    }
+}
+
+/// A range of numbers or of whole numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bound {
+    /// A number range.
+    Number(Range),
+    /// A whole-number range.
+    Count(Count),
+}
+
+/// serde_path_to_error's path (`solver.c1`, `path.center[2]`) as a JSON pointer.
+pub(crate) fn json_pointer(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in path.iter() {
+        match seg {
+            Segment::Seq { index } => out.push_str(&format!("/{index}")),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                out.push('/');
+                out.push_str(&key.replace('~', "~0").replace('/', "~1"));
+            }
+            Segment::Unknown => {}
+        }
+    }
+    out
+}
+
+/// Caps on what one request may ask for; the HTTP layer makes them configurable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limits {
+    /// Most samples in one plan.
+    pub max_samples: usize,
+    /// Highest `solver.max_rounds`.
+    pub max_rounds: u64,
+    /// Highest `solver.explorations`.
+    pub max_explorations: u64,
+    /// Highest `solver.iterations`.
+    pub max_iterations: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_samples: 1_000_000,
+            max_rounds: 10_000,
+            max_explorations: 10_000,
+            max_iterations: 1_000,
+        }
+    }
+}
 
 /// Collects field errors while a request is checked, so that one pass reports all of them.
 #[derive(Debug, Default)]
@@ -77,30 +226,23 @@ impl Problems {
         self.errors.extend(other.prefixed(prefix).errors);
     }
 
-    /// A finite number in `[min, max]`; `None` (with an error recorded) otherwise.
-    pub(crate) fn number(&mut self, pointer: &str, v: f64, min: f64, max: f64) -> Option<f64> {
+    /// `v` if it is a finite number inside `range`; `None` (with an error recorded)
+    /// otherwise.
+    pub(crate) fn within(&mut self, pointer: &str, v: f64, range: Range) -> Option<f64> {
         if !v.is_finite() {
             self.push(pointer, "must be a finite number");
             None
-        } else if v < min || v > max {
-            self.push(pointer, format!("must be within [{min}, {max}] (got {v})"));
+        } else if !range.contains(v) {
+            self.push(pointer, format!("{} (got {v})", range.rule()));
             None
         } else {
             Some(v)
         }
     }
 
-    /// A finite number strictly greater than zero and at most `max`.
-    pub(crate) fn positive(&mut self, pointer: &str, v: f64, max: f64) -> Option<f64> {
-        if !v.is_finite() {
-            self.push(pointer, "must be a finite number");
-            None
-        } else if v <= 0.0 || v > max {
-            self.push(pointer, format!("must be > 0 and <= {max} (got {v})"));
-            None
-        } else {
-            Some(v)
-        }
+    /// A finite number in `[min, max]`.
+    pub(crate) fn number(&mut self, pointer: &str, v: f64, min: f64, max: f64) -> Option<f64> {
+        self.within(pointer, v, Range::closed(min, max))
     }
 
     /// A 3-vector of finite coordinates with magnitude at most `max` each.
@@ -114,10 +256,13 @@ impl Problems {
         ok.then_some(v)
     }
 
-    /// A whole count in `[min, max]`.
-    pub(crate) fn count(&mut self, pointer: &str, v: u64, min: u64, max: u64) -> Option<u64> {
-        if v < min || v > max {
-            self.push(pointer, format!("must be within [{min}, {max}] (got {v})"));
+    /// A whole count inside `range`.
+    pub(crate) fn count(&mut self, pointer: &str, v: u64, range: Count) -> Option<u64> {
+        if v < range.lo || v > range.hi {
+            self.push(
+                pointer,
+                format!("must be within [{}, {}] (got {v})", range.lo, range.hi),
+            );
             None
         } else {
             Some(v)
@@ -137,5 +282,29 @@ impl Problems {
                 errors: self.errors,
             })
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_say_their_rule_and_hold_their_ends() {
+        let r = Range::positive(10.0);
+        assert!(!r.contains(0.0) && r.contains(1e-300) && r.contains(10.0));
+        assert!(!r.contains(f64::NAN) && !r.contains(f64::INFINITY));
+        assert_eq!(r.rule(), "must be > 0 and <= 10");
+        let r = Range::closed(-1.0, 1.0);
+        assert!(r.contains(-1.0) && !r.contains(1.0 + 1e-15));
+        assert_eq!(r.rule(), "must be within [-1, 1]");
+        let mut p = Problems::default();
+        assert_eq!(p.within("/x", f64::NAN, r), None);
+        assert_eq!(p.count("/n", 0, Count::new(1, 3)), None);
+        let e = p.finish().expect_err("two errors");
+        assert_eq!(
+            e.to_string(),
+            "/x: must be a finite number; /n: must be within [1, 3] (got 0)"
+        );
     }
 }

@@ -2,9 +2,9 @@
 //! timing does not reveal how much of a guess was right.
 
 use super::AppState;
-use super::problem::Problem;
+use super::problem::{Problem, ProblemType};
 use axum::extract::{Request, State};
-use axum::http::{HeaderValue, StatusCode, header};
+use axum::http::{HeaderValue, header};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
@@ -26,9 +26,7 @@ pub async fn require_token(State(st): State<AppState>, req: Request, next: Next)
         Some(t) if constant_time_eq(t.as_bytes(), expected.as_bytes()) => next.run(req).await,
         _ => {
             let mut resp = Problem::new(
-                StatusCode::UNAUTHORIZED,
-                "unauthorized",
-                "Unauthorized",
+                ProblemType::Unauthorized,
                 "this route needs the header Authorization: Bearer <token>",
             )
             .into_response();

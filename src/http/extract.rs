@@ -4,10 +4,10 @@
 //! (408), the JSON syntax (400) and the shape (422 with a JSON pointer), in that order.
 
 use super::AppState;
-use super::problem::Problem;
+use super::problem::{Problem, ProblemType};
 use crate::{PlanRequest, ValidationError};
 use axum::extract::{FromRequest, Request};
-use axum::http::{StatusCode, header};
+use axum::http::header;
 
 /// A body type built from parsed JSON, naming the bad field by JSON pointer.
 pub trait FromJsonValue: Sized {
@@ -32,9 +32,7 @@ impl<T: FromJsonValue> FromRequest<AppState> for Body<T> {
         let limit = state.config.max_body_bytes;
         let too_large = || {
             Problem::new(
-                StatusCode::PAYLOAD_TOO_LARGE,
-                "body-too-large",
-                "Body too large",
+                ProblemType::BodyTooLarge,
                 format!("the body exceeds the limit of {limit} bytes (--max-body-bytes)"),
             )
         };
@@ -56,23 +54,23 @@ impl<T: FromJsonValue> FromRequest<AppState> for Body<T> {
                     }
                     if s.is::<tower_http::timeout::TimeoutError>() {
                         return Problem::new(
-                            StatusCode::REQUEST_TIMEOUT,
-                            "body-timeout",
-                            "Body too slow",
+                            ProblemType::BodyTimeout,
                             "the body stalled for longer than the body timeout (--body-timeout-s)",
                         );
                     }
                     source = s.source();
                 }
                 Problem::new(
-                    StatusCode::BAD_REQUEST,
-                    "bad-body",
-                    "Unreadable body",
+                    ProblemType::BadBody,
                     format!("the body could not be read: {e}"),
                 )
             })?;
-        let value: serde_json::Value = serde_json::from_slice(&bytes)
-            .map_err(|e| Problem::malformed(format!("the body is not valid JSON: {e}")))?;
+        let value: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| {
+            Problem::new(
+                ProblemType::MalformedJson,
+                format!("the body is not valid JSON: {e}"),
+            )
+        })?;
         T::from_json_value(&value)
             .map(Body)
             .map_err(Problem::validation)
@@ -81,14 +79,7 @@ impl<T: FromJsonValue> FromRequest<AppState> for Body<T> {
 
 /// `application/json` or any `application/*+json`, with or without parameters.
 fn require_json(headers: &axum::http::HeaderMap) -> Result<(), Problem> {
-    let unsupported = |detail: String| {
-        Problem::new(
-            StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            "unsupported-media-type",
-            "Unsupported media type",
-            detail,
-        )
-    };
+    let unsupported = |detail: String| Problem::new(ProblemType::UnsupportedMediaType, detail);
     let Some(ct) = headers.get(header::CONTENT_TYPE) else {
         return Err(unsupported(
             "the body must be sent with Content-Type: application/json".into(),

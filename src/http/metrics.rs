@@ -1,15 +1,15 @@
-//! Prometheus metrics in the text exposition format (version 0.0.4), kept by hand: a
-//! handful of counters, gauges and one histogram do not justify a metrics framework.
-//! Route labels come from the matched route template (`/v1/plans/{id}`), never the raw
-//! path, so a scanner cannot grow the label set without bound.
+//! Prometheus metrics of one server, on the `prometheus` crate's registry (one registry
+//! per server, not a global one, so that several servers in one process keep their own
+//! counts). Route labels come from the matched route template (`/v1/plans/{id}`), never
+//! the raw path, so a scanner cannot grow the label set without bound.
 
 use axum::extract::{MatchedPath, Request, State};
 use axum::middleware::Next;
 use axum::response::Response;
-use std::collections::BTreeMap;
-use std::fmt::Write as _;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
+use prometheus::{
+    Encoder as _, Histogram, HistogramOpts, IntCounter, IntCounterVec, IntGauge, Opts, Registry,
+    TextEncoder,
+};
 use std::time::Duration;
 
 /// Upper bounds of the solve-duration histogram buckets (s).
@@ -17,199 +17,212 @@ const SOLVE_BUCKETS_S: [f64; 12] = [
     0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 5.0, 30.0,
 ];
 
-/// The server's counters and gauges.
-#[derive(Debug, Default)]
+/// The server's counters, gauges and histogram.
+#[derive(Debug, Clone)]
 pub struct Metrics {
-    requests: Mutex<BTreeMap<(String, String, u16), u64>>,
-    solve_buckets: [AtomicU64; SOLVE_BUCKETS_S.len()],
-    solve_count: AtomicU64,
-    solve_sum_us: AtomicU64,
-    solves_running: AtomicI64,
-    solves_rejected: AtomicU64,
-    solves_cancelled: AtomicU64,
-    solves_timed_out: AtomicU64,
-    streams_open: AtomicI64,
-    setpoints_sent: AtomicU64,
-    stream_ends: Mutex<BTreeMap<&'static str, u64>>,
+    registry: Registry,
+    requests: IntCounterVec,
+    solve_duration: Histogram,
+    solves_running: IntGauge,
+    solves_rejected: IntCounter,
+    solves_cancelled: IntCounter,
+    solves_timed_out: IntCounter,
+    streams_open: IntGauge,
+    setpoints_sent: IntCounter,
+    stream_ends: IntCounterVec,
+    stored_plans: IntGauge,
+    stored_bytes: IntGauge,
 }
 
 impl Metrics {
-    /// Counts one answered request.
+    /// Every metric, registered on a registry of its own. Fails only if two metrics had
+    /// the same name, which the unit test rules out.
+    pub fn new() -> prometheus::Result<Self> {
+        let registry = Registry::new();
+        Ok(Self {
+            requests: counters(
+                &registry,
+                "basplan_http_requests_total",
+                "HTTP requests answered (or dropped by the client: status 499), by route, method and status.",
+                &["route", "method", "status"],
+            )?,
+            solve_duration: register(
+                &registry,
+                Histogram::with_opts(
+                    HistogramOpts::new(
+                        "basplan_solve_duration_seconds",
+                        "Wall time of finished solves.",
+                    )
+                    .buckets(SOLVE_BUCKETS_S.to_vec()),
+                ),
+            )?,
+            solves_running: gauge(&registry, "basplan_solves_running", "Solves running now.")?,
+            solves_rejected: counter(
+                &registry,
+                "basplan_solves_rejected_total",
+                "Solves refused with 503 because every worker was busy.",
+            )?,
+            solves_cancelled: counter(
+                &registry,
+                "basplan_solves_cancelled_total",
+                "Solves stopped before the end: client gone, time limit or shutdown.",
+            )?,
+            solves_timed_out: counter(
+                &registry,
+                "basplan_solves_timed_out_total",
+                "Solves stopped at the solve time limit.",
+            )?,
+            streams_open: gauge(
+                &registry,
+                "basplan_streams_open",
+                "Setpoint streams open now.",
+            )?,
+            setpoints_sent: counter(
+                &registry,
+                "basplan_setpoints_sent_total",
+                "Setpoints handed to stream transports.",
+            )?,
+            stream_ends: counters(
+                &registry,
+                "basplan_streams_ended_total",
+                "Streams ended, by how: end, consumer_gone, or the abort reason.",
+                &["how"],
+            )?,
+            stored_plans: gauge(
+                &registry,
+                "basplan_stored_plans",
+                "Plans in the plan store.",
+            )?,
+            stored_bytes: gauge(
+                &registry,
+                "basplan_stored_plan_bytes",
+                "Bytes held by the plans in the store.",
+            )?,
+            registry,
+        })
+    }
+}
+
+/// Registers `metric` on `registry` and keeps a handle.
+fn register<M: prometheus::core::Collector + Clone + 'static>(
+    registry: &Registry,
+    metric: prometheus::Result<M>,
+) -> prometheus::Result<M> {
+    let metric = metric?;
+    registry.register(Box::new(metric.clone()))?;
+    Ok(metric)
+}
+
+fn counter(registry: &Registry, name: &str, help: &str) -> prometheus::Result<IntCounter> {
+    register(registry, IntCounter::new(name, help))
+}
+
+fn counters(
+    registry: &Registry,
+    name: &str,
+    help: &str,
+    labels: &[&str],
+) -> prometheus::Result<IntCounterVec> {
+    register(registry, IntCounterVec::new(Opts::new(name, help), labels))
+}
+
+fn gauge(registry: &Registry, name: &str, help: &str) -> prometheus::Result<IntGauge> {
+    register(registry, IntGauge::new(name, help))
+}
+
+impl Metrics {
+    /// Counts one request by route template, method and status.
     pub fn record_request(&self, route: &str, method: &str, status: u16) {
-        if let Ok(mut m) = self.requests.lock() {
-            *m.entry((route.to_owned(), method.to_owned(), status))
-                .or_default() += 1;
-        }
+        self.requests
+            .with_label_values(&[route, method, &status.to_string()])
+            .inc();
     }
 
     /// Counts one finished solve and its duration.
     pub fn record_solve(&self, took: Duration) {
-        let s = took.as_secs_f64();
-        for (bucket, bound) in self.solve_buckets.iter().zip(SOLVE_BUCKETS_S) {
-            if s <= bound {
-                bucket.fetch_add(1, Ordering::Relaxed);
-            }
-        }
-        self.solve_count.fetch_add(1, Ordering::Relaxed);
-        self.solve_sum_us
-            .fetch_add(took.as_micros() as u64, Ordering::Relaxed);
+        self.solve_duration.observe(took.as_secs_f64());
     }
 
-    /// A solve thread started (`+1`) or ended (`-1`).
-    pub fn solves_running_add(&self, d: i64) {
-        self.solves_running.fetch_add(d, Ordering::Relaxed);
+    /// Marks a solve running until the guard is dropped.
+    pub fn solve_running(&self) -> GaugeGuard {
+        GaugeGuard::new(&self.solves_running)
     }
     /// Solves running now.
     pub fn solves_running(&self) -> i64 {
-        self.solves_running.load(Ordering::Relaxed)
+        self.solves_running.get()
     }
     /// A solve refused because every worker was busy.
     pub fn solve_rejected(&self) {
-        self.solves_rejected.fetch_add(1, Ordering::Relaxed);
+        self.solves_rejected.inc();
     }
     /// A solve stopped before the end (client gone, time limit or shutdown).
     pub fn solve_cancelled(&self) {
-        self.solves_cancelled.fetch_add(1, Ordering::Relaxed);
+        self.solves_cancelled.inc();
     }
     /// A solve stopped at the time limit.
     pub fn solve_timed_out(&self) {
-        self.solves_timed_out.fetch_add(1, Ordering::Relaxed);
+        self.solves_timed_out.inc();
     }
 
-    /// A stream opened (`+1`) or closed (`-1`).
-    pub fn streams_open_add(&self, d: i64) {
-        self.streams_open.fetch_add(d, Ordering::Relaxed);
-    }
-    /// Streams open now.
-    pub fn streams_open(&self) -> i64 {
-        self.streams_open.load(Ordering::Relaxed)
+    /// Marks a stream open until the guard is dropped.
+    pub fn stream_open(&self) -> GaugeGuard {
+        GaugeGuard::new(&self.streams_open)
     }
     /// Setpoints handed to stream transports.
     pub fn setpoints_sent(&self, n: u64) {
-        self.setpoints_sent.fetch_add(n, Ordering::Relaxed);
+        self.setpoints_sent.inc_by(n);
     }
-    /// A stream ended: `end` when complete, else its abort reason.
-    pub fn stream_ended(&self, how: &'static str) {
-        if let Ok(mut m) = self.stream_ends.lock() {
-            *m.entry(how).or_default() += 1;
-        }
+    /// A stream ended: `end` when complete, `consumer_gone`, or its abort reason.
+    pub fn stream_ended(&self, how: &str) {
+        self.stream_ends.with_label_values(&[how]).inc();
     }
 
     /// The exposition text. `stored` is (plans, bytes) in the plan store.
     pub fn render(&self, stored: (usize, usize)) -> String {
-        let mut out = String::new();
-        let _ = writeln!(
-            out,
-            "# HELP basplan_http_requests_total HTTP requests answered, by route, method and status.\n\
-             # TYPE basplan_http_requests_total counter"
-        );
-        if let Ok(m) = self.requests.lock() {
-            for ((route, method, status), n) in m.iter() {
-                let _ = writeln!(
-                    out,
-                    "basplan_http_requests_total{{route=\"{}\",method=\"{method}\",status=\"{status}\"}} {n}",
-                    escape(route)
-                );
-            }
-        }
-        let _ = writeln!(
-            out,
-            "# HELP basplan_solve_duration_seconds Wall time of finished solves.\n\
-             # TYPE basplan_solve_duration_seconds histogram"
-        );
-        for (bucket, bound) in self.solve_buckets.iter().zip(SOLVE_BUCKETS_S) {
-            let _ = writeln!(
-                out,
-                "basplan_solve_duration_seconds_bucket{{le=\"{bound}\"}} {}",
-                bucket.load(Ordering::Relaxed)
-            );
-        }
-        let count = self.solve_count.load(Ordering::Relaxed);
-        let sum = self.solve_sum_us.load(Ordering::Relaxed) as f64 / 1e6;
-        let _ = writeln!(
-            out,
-            "basplan_solve_duration_seconds_bucket{{le=\"+Inf\"}} {count}\n\
-             basplan_solve_duration_seconds_sum {sum}\n\
-             basplan_solve_duration_seconds_count {count}"
-        );
-        let _ = writeln!(
-            out,
-            "# HELP basplan_streams_ended_total Streams ended, by how: end, or the abort reason.\n\
-             # TYPE basplan_streams_ended_total counter"
-        );
-        if let Ok(m) = self.stream_ends.lock() {
-            for (how, n) in m.iter() {
-                let _ = writeln!(out, "basplan_streams_ended_total{{how=\"{how}\"}} {n}");
-            }
-        }
-        let gauges: [(&str, &str, &str, String); 8] = [
-            (
-                "basplan_solves_running",
-                "gauge",
-                "Solves running now.",
-                self.solves_running().to_string(),
-            ),
-            (
-                "basplan_solves_rejected_total",
-                "counter",
-                "Solves refused with 503 because every worker was busy.",
-                self.solves_rejected.load(Ordering::Relaxed).to_string(),
-            ),
-            (
-                "basplan_solves_cancelled_total",
-                "counter",
-                "Solves stopped before the end: client gone, time limit or shutdown.",
-                self.solves_cancelled.load(Ordering::Relaxed).to_string(),
-            ),
-            (
-                "basplan_solves_timed_out_total",
-                "counter",
-                "Solves stopped at the solve time limit.",
-                self.solves_timed_out.load(Ordering::Relaxed).to_string(),
-            ),
-            (
-                "basplan_streams_open",
-                "gauge",
-                "Setpoint streams open now.",
-                self.streams_open().to_string(),
-            ),
-            (
-                "basplan_setpoints_sent_total",
-                "counter",
-                "Setpoints handed to stream transports.",
-                self.setpoints_sent.load(Ordering::Relaxed).to_string(),
-            ),
-            (
-                "basplan_stored_plans",
-                "gauge",
-                "Plans in the plan store.",
-                stored.0.to_string(),
-            ),
-            (
-                "basplan_stored_plan_bytes",
-                "gauge",
-                "Bytes held by the plans in the store.",
-                stored.1.to_string(),
-            ),
-        ];
-        for (name, kind, help, value) in gauges {
-            let _ = writeln!(
-                out,
-                "# HELP {name} {help}\n# TYPE {name} {kind}\n{name} {value}"
-            );
-        }
-        out
+        self.stored_plans.set(stored.0 as i64);
+        self.stored_bytes.set(stored.1 as i64);
+        let mut out = Vec::new();
+        // Encoding in-memory text cannot fail for metrics this registry made.
+        let _ = TextEncoder::new().encode(&self.registry.gather(), &mut out);
+        String::from_utf8(out).unwrap_or_default()
     }
 }
 
-/// Label values escape backslash, quote and newline.
-fn escape(v: &str) -> String {
-    v.replace('\\', "\\\\")
-        .replace('"', "\\\"")
-        .replace('\n', "\\n")
+/// Holds a gauge one higher while it lives: a solve running, a stream open.
+#[derive(Debug)]
+pub struct GaugeGuard(IntGauge);
+
+impl GaugeGuard {
+    fn new(gauge: &IntGauge) -> Self {
+        gauge.inc();
+        Self(gauge.clone())
+    }
 }
 
-/// Middleware: counts every answered request by route template, method and status.
+impl Drop for GaugeGuard {
+    fn drop(&mut self) {
+        self.0.dec();
+    }
+}
+
+/// Counts a request when it is answered, or with status 499 if the client went away
+/// first and the answer was dropped unsent.
+struct RequestCount {
+    metrics: std::sync::Arc<Metrics>,
+    route: String,
+    method: String,
+    answered: bool,
+}
+
+impl Drop for RequestCount {
+    fn drop(&mut self) {
+        if !self.answered {
+            self.metrics.record_request(&self.route, &self.method, 499);
+        }
+    }
+}
+
+/// Middleware: counts every request by route template, method and status.
 pub async fn count_requests(
     State(metrics): State<std::sync::Arc<Metrics>>,
     req: Request,
@@ -219,8 +232,41 @@ pub async fn count_requests(
         .extensions()
         .get::<MatchedPath>()
         .map_or_else(|| "unmatched".to_owned(), |p| p.as_str().to_owned());
-    let method = req.method().as_str().to_owned();
+    let mut count = RequestCount {
+        metrics,
+        route,
+        method: req.method().as_str().to_owned(),
+        answered: false,
+    };
     let resp = next.run(req).await;
-    metrics.record_request(&route, &method, resp.status().as_u16());
+    count
+        .metrics
+        .record_request(&count.route, &count.method, resp.status().as_u16());
+    count.answered = true;
     resp
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metrics_register_and_render() {
+        let m = Metrics::new().expect("metrics");
+        m.record_request("/v1/plans", "POST", 201);
+        m.record_solve(Duration::from_millis(3));
+        {
+            let _open = m.stream_open();
+            assert!(m.render((0, 0)).contains("basplan_streams_open 1"));
+        }
+        let text = m.render((2, 100));
+        for needle in [
+            "basplan_http_requests_total{method=\"POST\",route=\"/v1/plans\",status=\"201\"} 1",
+            "basplan_solve_duration_seconds_count 1",
+            "basplan_streams_open 0",
+            "basplan_stored_plans 2",
+        ] {
+            assert!(text.contains(needle), "{needle} missing from\n{text}");
+        }
+    }
 }

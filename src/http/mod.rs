@@ -13,10 +13,11 @@ mod openapi;
 mod pool;
 mod problem;
 mod routes;
+mod schema;
 mod store;
 mod stream;
 
-pub use problem::{PROBLEM_JSON, Problem};
+pub use problem::{PROBLEM_JSON, Problem, ProblemType};
 pub use store::StoreBounds;
 pub use stream::StreamConfig;
 
@@ -106,11 +107,21 @@ pub struct AppState {
     pacer: stream::pacer::Pacer,
 }
 
+/// Why the server's state could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    /// The stream pacer thread could not be started.
+    #[error("cannot start the stream pacer: {0}")]
+    Pacer(#[from] std::io::Error),
+    /// The metrics registry refused a metric.
+    #[error("cannot register the metrics: {0}")]
+    Metrics(#[from] prometheus::Error),
+}
+
 impl AppState {
-    /// State for `config` over `library`; fails only if the stream pacer thread cannot
-    /// be started.
-    pub fn new(config: Config, library: RobotLibrary) -> std::io::Result<Self> {
-        let metrics = Arc::new(metrics::Metrics::default());
+    /// State for `config` over `library`.
+    pub fn new(config: Config, library: RobotLibrary) -> Result<Self, StartError> {
+        let metrics = Arc::new(metrics::Metrics::new()?);
         Ok(Self {
             pool: Arc::new(pool::SolvePool::new(
                 config.workers,
@@ -174,10 +185,22 @@ fn routes(
         .routes(routes!(routes::ops::metrics))
 }
 
+/// The OpenAPI document, with the bounds validation enforces.
+pub fn openapi() -> utoipa::openapi::OpenApi {
+    let (_, mut doc) = routes(|v1| v1).split_for_parts();
+    schema::apply_bounds(&mut doc, &openapi::bounds());
+    doc
+}
+
+/// The documented bounds the document has no place for (a test keeps this empty).
+pub fn unplaced_bounds() -> Vec<crate::validation::Documented> {
+    let (_, mut doc) = routes(|v1| v1).split_for_parts();
+    schema::apply_bounds(&mut doc, &openapi::bounds())
+}
+
 /// The OpenAPI document as pretty JSON, as checked in at `openapi/openapi.json`.
 pub fn openapi_json() -> String {
-    let (_, doc) = routes(|v1| v1).split_for_parts();
-    let mut text = doc.to_pretty_json().unwrap_or_default();
+    let mut text = openapi().to_pretty_json().unwrap_or_default();
     text.push('\n');
     text
 }

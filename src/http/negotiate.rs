@@ -2,10 +2,10 @@
 //! spreadsheet and MATLAB users; streams are SSE (the default) or NDJSON. An `Accept` that allows neither
 //! is a 406 problem rather than a silent JSON answer.
 
-use super::problem::Problem;
+use super::problem::{Problem, ProblemType};
 use axum::extract::FromRequestParts;
+use axum::http::header;
 use axum::http::request::Parts;
-use axum::http::{StatusCode, header};
 
 /// The body format of a plan response.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,9 +65,7 @@ pub fn best<T: Copy>(accept: Option<&str>, offers: &[(&str, T)]) -> Option<T> {
 /// A 406 naming what `accept` asked for and what this route serves.
 pub fn not_acceptable(accept: Option<&str>, served: &str) -> Problem {
     Problem::new(
-        StatusCode::NOT_ACCEPTABLE,
-        "not-acceptable",
-        "Not acceptable",
+        ProblemType::NotAcceptable,
         format!("Accept is '{}'; {served}", accept.unwrap_or("")),
     )
 }

@@ -1,16 +1,19 @@
 //! The OpenAPI document. Routes add themselves through utoipa-axum's `routes!`, so the
 //! document cannot list a route the server does not serve or miss one it does; this
 //! module adds what the handlers cannot say themselves: the title, the security scheme,
-//! the shared problem responses, and the schema of the trajectory body (which the core
-//! serialises by hand to avoid copying samples).
+//! the shared problem responses and problem types, and the numeric bounds validation
+//! enforces (from its own constants, through [`super::schema`]).
 
-use super::problem::{PROBLEM_JSON, Problem};
-use super::stream::event::{Event, SetpointDoc};
-use crate::trajectory::{SteadyState, Summary};
+use super::problem::{PROBLEM_JSON, Problem, ProblemType};
+use super::stream::event::Event;
+use crate::setpoints::Setpoint;
+use crate::trajectory::{PlanBody, SampleBody, SteadyState, Summary};
+use crate::validation::{Documented, Limits};
 use std::collections::BTreeMap;
+use utoipa::openapi::schema::Schema;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
 use utoipa::openapi::{ContentBuilder, RefOr, ResponseBuilder};
-use utoipa::{IntoResponses, Modify, OpenApi, ToSchema};
+use utoipa::{IntoResponses, Modify, OpenApi};
 
 /// Top-level document: info, tags, components.
 #[derive(OpenApi)]
@@ -28,10 +31,33 @@ use utoipa::{IntoResponses, Modify, OpenApi, ToSchema};
         (name = "robots", description = "The robot library"),
         (name = "operations", description = "Health, readiness and metrics")
     ),
-    components(schemas(Problem, PlanDoc, SampleDoc, Summary, SteadyState, Event, SetpointDoc)),
-    modifiers(&BearerScheme)
+    components(schemas(Problem, ProblemType, PlanBody, SampleBody, Summary, SteadyState, Event, Setpoint)),
+    modifiers(&BearerScheme, &ProblemTypes)
 )]
 pub struct ApiDoc;
+
+/// Every documented bound: the request's and the comparison options'.
+pub fn bounds() -> Vec<Documented> {
+    let mut out = crate::task::documented_bounds(&Limits::default());
+    out.extend(crate::compare::documented_bounds());
+    out
+}
+
+/// The problem `type` URIs, listed on `Problem.type`.
+struct ProblemTypes;
+
+impl Modify for ProblemTypes {
+    fn modify(&self, doc: &mut utoipa::openapi::OpenApi) {
+        let Some(components) = doc.components.as_mut() else {
+            return;
+        };
+        if let Some(RefOr::T(Schema::Object(problem))) = components.schemas.get_mut("Problem")
+            && let Some(RefOr::T(Schema::Object(kind))) = problem.properties.get_mut("type")
+        {
+            kind.enum_values = Some(ProblemType::ALL.iter().map(|k| k.uri().into()).collect());
+        }
+    }
+}
 
 struct BearerScheme;
 
@@ -208,55 +234,4 @@ impl IntoResponses for NotReady {
     fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
         problems(&[(503, "Shutting down, or every solve worker is busy")])
     }
-}
-
-/// A planned trajectory as served (documentation of the core's hand-written serialiser;
-/// `tests/http_api.rs` checks a real response against it).
-#[derive(ToSchema)]
-#[allow(dead_code)]
-pub struct PlanDoc {
-    /// Id of the stored plan (absent when the plan was too large to store).
-    id: Option<String>,
-    /// Robot id.
-    robot: String,
-    /// Joint names, base first.
-    joint_names: Vec<String>,
-    /// Unit of each joint's positions, base first: `rad`, or `m` for a prismatic joint;
-    /// its velocities and velocity limits are that unit per second.
-    joint_units: Vec<String>,
-    /// Solver used (`bas`, `dls`).
-    algorithm: String,
-    /// Seed used: replay it for the same trajectory bit for bit.
-    seed: u64,
-    /// Ts (s).
-    sample_interval: f64,
-    /// Every sample, t = 0 first.
-    samples: Vec<SampleDoc>,
-    /// Figures of merit.
-    summary: Summary,
-    /// Things the user should know (flagged samples, not stored).
-    warnings: Vec<String>,
-}
-
-/// One sample of a trajectory.
-#[derive(ToSchema)]
-#[allow(dead_code)]
-pub struct SampleDoc {
-    /// Time (s).
-    t: f64,
-    /// Joint angles (rad).
-    joints: Vec<f64>,
-    /// Joint velocities over the step into this sample (rad/s, m/s for a prismatic
-    /// joint); 0 at t = 0.
-    velocities: Vec<f64>,
-    /// Reached end-effector position (m).
-    position: [f64; 3],
-    /// Target position (m).
-    target: [f64; 3],
-    /// |target − position| (m).
-    error: f64,
-    /// Velocity limit in force per joint (rad/s, m/s for a prismatic joint).
-    velocity_limit: Vec<f64>,
-    /// Whether the sample missed the error band within the round cap.
-    flagged: bool,
 }

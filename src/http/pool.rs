@@ -153,9 +153,9 @@ impl Reservation {
         let handle = tokio::task::spawn_blocking(move || {
             let _permit = permit;
             let _span = span.enter();
-            job_metrics.solves_running_add(1);
+            let running = job_metrics.solve_running();
             let result = job(&flag);
-            job_metrics.solves_running_add(-1);
+            drop(running);
             if matches!(result, Err(SolveError::Cancelled)) {
                 job_metrics.solve_cancelled();
             }

@@ -1,8 +1,11 @@
 //! RFC 9457 problem details: the one error body of the API. Every error the server
 //! answers, axum's own rejections included, goes through [`Problem`], so a client needs
-//! one parser for all of them.
+//! one parser for all of them. The kinds of problem are one enum, [`ProblemType`], each
+//! with its slug (`/problems/<slug>` is the `type`), status and title; the OpenAPI
+//! document lists them.
 
 use super::pool::SolveError;
+use crate::names::variant_name;
 use crate::{FieldError, ValidationError};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
@@ -12,10 +15,117 @@ use utoipa::ToSchema;
 /// Media type of every error body.
 pub const PROBLEM_JSON: &str = "application/problem+json";
 
+/// Every kind of problem the API answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum ProblemType {
+    /// 400: the body is not JSON.
+    MalformedJson,
+    /// 400: the body could not be read.
+    BadBody,
+    /// 400: a WebSocket route was asked without a WebSocket upgrade.
+    WebsocketRequired,
+    /// 401: a token is configured and the request lacks it.
+    Unauthorized,
+    /// 404: no such route, plan or robot.
+    NotFound,
+    /// 405: the route does not serve this method.
+    MethodNotAllowed,
+    /// 406: `Accept` allows no format the route serves.
+    NotAcceptable,
+    /// 408: the body stalled.
+    BodyTimeout,
+    /// 413: the body is over the limit.
+    BodyTooLarge,
+    /// 415: the body is not JSON by its `Content-Type`.
+    UnsupportedMediaType,
+    /// 422: the request is well-formed but cannot be planned; `errors` lists each field.
+    Validation,
+    /// 500: a fault of the server.
+    Internal,
+    /// 503: every solve worker is busy.
+    Busy,
+    /// 503: every stream slot is taken.
+    TooManyStreams,
+    /// 503: the solve passed the time limit.
+    SolveTimeout,
+    /// 503: the server is shutting down.
+    ShuttingDown,
+}
+
+impl ProblemType {
+    /// Every kind, for the OpenAPI document.
+    pub const ALL: [ProblemType; 16] = [
+        ProblemType::MalformedJson,
+        ProblemType::BadBody,
+        ProblemType::WebsocketRequired,
+        ProblemType::Unauthorized,
+        ProblemType::NotFound,
+        ProblemType::MethodNotAllowed,
+        ProblemType::NotAcceptable,
+        ProblemType::BodyTimeout,
+        ProblemType::BodyTooLarge,
+        ProblemType::UnsupportedMediaType,
+        ProblemType::Validation,
+        ProblemType::Internal,
+        ProblemType::Busy,
+        ProblemType::TooManyStreams,
+        ProblemType::SolveTimeout,
+        ProblemType::ShuttingDown,
+    ];
+
+    /// The HTTP status of this kind.
+    pub fn status(self) -> StatusCode {
+        use ProblemType::*;
+        match self {
+            MalformedJson | BadBody | WebsocketRequired => StatusCode::BAD_REQUEST,
+            Unauthorized => StatusCode::UNAUTHORIZED,
+            NotFound => StatusCode::NOT_FOUND,
+            MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
+            NotAcceptable => StatusCode::NOT_ACCEPTABLE,
+            BodyTimeout => StatusCode::REQUEST_TIMEOUT,
+            BodyTooLarge => StatusCode::PAYLOAD_TOO_LARGE,
+            UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            Validation => StatusCode::UNPROCESSABLE_ENTITY,
+            Internal => StatusCode::INTERNAL_SERVER_ERROR,
+            Busy | TooManyStreams | SolveTimeout | ShuttingDown => StatusCode::SERVICE_UNAVAILABLE,
+        }
+    }
+
+    /// Short summary of the kind.
+    pub fn title(self) -> &'static str {
+        use ProblemType::*;
+        match self {
+            MalformedJson => "Malformed JSON",
+            BadBody => "Unreadable body",
+            WebsocketRequired => "WebSocket upgrade required",
+            Unauthorized => "Unauthorized",
+            NotFound => "Not found",
+            MethodNotAllowed => "Method not allowed",
+            NotAcceptable => "Not acceptable",
+            BodyTimeout => "Body too slow",
+            BodyTooLarge => "Body too large",
+            UnsupportedMediaType => "Unsupported media type",
+            Validation => "Invalid request",
+            Internal => "Internal error",
+            Busy => "All solve workers are busy",
+            TooManyStreams => "Too many streams",
+            SolveTimeout => "Solve timed out",
+            ShuttingDown => "Shutting down",
+        }
+    }
+
+    /// The `type` URI, relative to the server: `/problems/<slug>`.
+    pub fn uri(self) -> String {
+        format!("/problems/{}", variant_name(&self))
+    }
+}
+
 /// An RFC 9457 problem.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct Problem {
-    /// A URI reference naming the problem type; relative to the server.
+    /// A URI reference naming the problem type, `/problems/<slug>` with a slug of
+    /// `ProblemType`; relative to the server.
     #[serde(rename = "type")]
     #[schema(example = "/problems/validation")]
     pub kind: String,
@@ -35,26 +145,22 @@ pub struct Problem {
 }
 
 impl Problem {
-    /// A problem without field errors.
-    pub fn new(status: StatusCode, kind: &str, title: &str, detail: impl Into<String>) -> Self {
+    /// A problem of `kind` without field errors.
+    pub fn new(kind: ProblemType, detail: impl Into<String>) -> Self {
         Self {
-            kind: format!("/problems/{kind}"),
-            title: title.to_owned(),
-            status: status.as_u16(),
+            kind: kind.uri(),
+            title: kind.title().to_owned(),
+            status: kind.status().as_u16(),
             detail: detail.into(),
             errors: Vec::new(),
             retry_after: None,
         }
     }
 
-    /// 400: the body is not JSON.
-    pub fn malformed(detail: impl Into<String>) -> Self {
-        Self::new(
-            StatusCode::BAD_REQUEST,
-            "malformed-json",
-            "Malformed JSON",
-            detail,
-        )
+    /// The same problem, telling the client to retry after `seconds`.
+    pub fn retry_after(mut self, seconds: u32) -> Self {
+        self.retry_after = Some(seconds);
+        self
     }
 
     /// 422: a well-formed request that cannot be planned; lists every bad field.
@@ -66,36 +172,13 @@ impl Problem {
         };
         Self {
             errors: e.errors,
-            ..Self::new(
-                StatusCode::UNPROCESSABLE_ENTITY,
-                "validation",
-                "Invalid request",
-                detail,
-            )
-        }
-    }
-
-    /// 404.
-    pub fn not_found(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::NOT_FOUND, "not-found", "Not found", detail)
-    }
-
-    /// 503 with `Retry-After`.
-    pub fn unavailable(kind: &str, title: &str, detail: impl Into<String>, retry: u32) -> Self {
-        Self {
-            retry_after: Some(retry),
-            ..Self::new(StatusCode::SERVICE_UNAVAILABLE, kind, title, detail)
+            ..Self::new(ProblemType::Validation, detail)
         }
     }
 
     /// 500: a fault of the server, never of the request. Only reachable through a bug.
     pub fn internal(detail: impl Into<String>) -> Self {
-        Self::new(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            "internal",
-            "Internal error",
-            detail,
-        )
+        Self::new(ProblemType::Internal, detail)
     }
 
     /// The status as a `StatusCode`.
@@ -126,15 +209,16 @@ impl From<ValidationError> for Problem {
 
 /// Fallback for unknown routes.
 pub async fn no_route(uri: axum::http::Uri) -> Problem {
-    Problem::not_found(format!("no route for {}", uri.path()))
+    Problem::new(
+        ProblemType::NotFound,
+        format!("no route for {}", uri.path()),
+    )
 }
 
 /// Fallback for known routes asked with a method they do not serve; axum adds `Allow`.
 pub async fn wrong_method(method: axum::http::Method, uri: axum::http::Uri) -> Problem {
     Problem::new(
-        StatusCode::METHOD_NOT_ALLOWED,
-        "method-not-allowed",
-        "Method not allowed",
+        ProblemType::MethodNotAllowed,
         format!(
             "{} does not serve {method}; see the Allow header",
             uri.path()
@@ -146,29 +230,44 @@ pub async fn wrong_method(method: axum::http::Method, uri: axum::http::Uri) -> P
 impl From<SolveError> for Problem {
     fn from(e: SolveError) -> Self {
         match e {
-            SolveError::Busy { workers } => Problem::unavailable(
-                "busy",
-                "All solve workers are busy",
+            SolveError::Busy { workers } => Problem::new(
+                ProblemType::Busy,
                 format!("all {workers} solve workers are busy (--workers); retry shortly"),
-                1,
-            ),
+            )
+            .retry_after(1),
             SolveError::TimedOut(limit) => Problem::new(
-                StatusCode::SERVICE_UNAVAILABLE,
-                "solve-timeout",
-                "Solve timed out",
+                ProblemType::SolveTimeout,
                 format!(
                     "the solve was stopped after {} s (--solve-timeout-s); shorten the path, \
-                 lower solver.max_rounds or widen solver.error_band",
+                     lower solver.max_rounds or widen solver.error_band",
                     limit.as_secs_f64()
                 ),
             ),
-            SolveError::Cancelled => Problem::unavailable(
-                "shutting-down",
-                "Shutting down",
-                "the server is shutting down",
-                5,
-            ),
+            SolveError::Cancelled => shutting_down(),
             SolveError::Internal(msg) => Problem::internal(msg),
         }
+    }
+}
+
+/// 503 while the server shuts down.
+pub fn shutting_down() -> Problem {
+    Problem::new(ProblemType::ShuttingDown, "the server is shutting down").retry_after(5)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kind_has_a_slug_a_title_and_an_error_status() {
+        for kind in ProblemType::ALL {
+            assert!(kind.uri().len() > "/problems/".len(), "{kind:?}");
+            assert!(!kind.title().is_empty());
+            assert!(kind.status().is_client_error() || kind.status().is_server_error());
+        }
+        assert_eq!(
+            ProblemType::TooManyStreams.uri(),
+            "/problems/too-many-streams"
+        );
     }
 }

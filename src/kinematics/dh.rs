@@ -11,8 +11,7 @@
 //! tip back to the base point-wise (a third of the arithmetic of composing frames), and
 //! takes its sines and cosines from [`sin_cos`], a branch-free fdlibm-style kernel.
 
-use super::sin_cos;
-use crate::robot::MAX_JOINTS;
+use super::{MAX_JOINTS, sin_cos};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
 /// One link of a standard-DH chain, with the sine and cosine of its twist precomputed.

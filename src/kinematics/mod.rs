@@ -7,11 +7,13 @@
 //! [`Chain`] is what the rest of the service holds; the planners never see the form.
 
 mod dh;
+mod joint;
 mod serial;
 mod sincos;
 
 pub use dh::{DhChain, DhLink};
-pub use serial::{Motion, SerialChain, SerialChainBuilder};
+pub use joint::{JointKind, MAX_JOINTS, Unit};
+pub use serial::{SerialChain, SerialChainBuilder};
 pub use sincos::sin_cos;
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};

@@ -8,18 +8,8 @@
 //! routine to a 3×3 product and one sine/cosine pair per joint. Like [`super::DhChain`],
 //! the position maps the tip point back to the base, last joint first, without allocating.
 
-use super::sin_cos;
-use crate::robot::MAX_JOINTS;
+use super::{JointKind, MAX_JOINTS, sin_cos};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
-
-/// How a joint moves its child: turns about its z axis (rad) or slides along it (m).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Motion {
-    /// Revolute or continuous joint.
-    Revolute,
-    /// Prismatic joint.
-    Prismatic,
-}
 
 /// A rigid placement as a rotation matrix and a translation; matrices rather than
 /// quaternions because applying one to a point is the hot path.
@@ -56,9 +46,9 @@ impl Placement {
     }
 
     /// `self ∘ motion(q)`: a turn about or slide along the local z axis.
-    fn moved(&self, motion: Motion, q: f64) -> Placement {
+    fn moved(&self, motion: JointKind, q: f64) -> Placement {
         match motion {
-            Motion::Revolute => {
+            JointKind::Revolute => {
                 let (s, c) = sin_cos(q);
                 let (x, y) = (self.r.column(0).into_owned(), self.r.column(1).into_owned());
                 let mut r = self.r;
@@ -66,7 +56,7 @@ impl Placement {
                 r.set_column(1, &(y * c - x * s));
                 Placement { r, t: self.t }
             }
-            Motion::Prismatic => Placement {
+            JointKind::Prismatic => Placement {
                 r: self.r,
                 t: self.t + self.r.column(2) * q,
             },
@@ -78,7 +68,7 @@ impl Placement {
 #[derive(Debug, Clone, PartialEq)]
 struct Segment {
     placement: Placement,
-    motion: Motion,
+    motion: JointKind,
 }
 
 /// A serial chain of revolute and prismatic joints, each moving about or along its own z.
@@ -114,7 +104,7 @@ impl SerialChainBuilder {
     }
 
     /// A joint moving about or along `axis`, given in the current frame.
-    pub fn joint(&mut self, axis: Unit<Vector3<f64>>, motion: Motion) -> &mut Self {
+    pub fn joint(&mut self, axis: Unit<Vector3<f64>>, motion: JointKind) -> &mut Self {
         let align = UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
             UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
         });
@@ -150,13 +140,13 @@ impl SerialChain {
         let mut p = self.tip.t;
         for (seg, &qi) in self.segments.iter().zip(q).rev() {
             match seg.motion {
-                Motion::Revolute => {
+                JointKind::Revolute => {
                     if p.x != 0.0 || p.y != 0.0 {
                         let (s, c) = sin_cos(qi);
                         p = Vector3::new(c * p.x - s * p.y, s * p.x + c * p.y, p.z);
                     }
                 }
-                Motion::Prismatic => p.z += qi,
+                JointKind::Prismatic => p.z += qi,
             }
             p = seg.placement.apply(&p);
         }
@@ -194,7 +184,7 @@ impl SerialChain {
             })
             .t;
         super::revolute_columns(columns, &origins, p, |i| {
-            self.segments[i].motion == Motion::Revolute
+            self.segments[i].motion == JointKind::Revolute
         });
         p
     }
@@ -207,22 +197,22 @@ mod tests {
     fn arm() -> SerialChain {
         let mut b = SerialChainBuilder::default();
         b.fixed(Isometry3::translation(0.0, 0.0, 0.3))
-            .joint(Vector3::z_axis(), Motion::Revolute)
+            .joint(Vector3::z_axis(), JointKind::Revolute)
             .fixed(Isometry3::new(
                 Vector3::new(0.1, 0.0, 0.2),
                 Vector3::new(0.4, 0.0, 0.0),
             ))
-            .joint(-Vector3::y_axis(), Motion::Revolute)
+            .joint(-Vector3::y_axis(), JointKind::Revolute)
             .fixed(Isometry3::translation(0.3, 0.0, 0.0))
             .joint(
                 Unit::new_normalize(Vector3::new(1.0, 1.0, 0.0)),
-                Motion::Prismatic,
+                JointKind::Prismatic,
             )
             .fixed(Isometry3::new(
                 Vector3::new(0.0, 0.05, 0.1),
                 Vector3::new(0.0, 0.3, 0.2),
             ))
-            .joint(Vector3::x_axis(), Motion::Revolute);
+            .joint(Vector3::x_axis(), JointKind::Revolute);
         b.finish(Vector3::new(0.02, -0.01, 0.05))
     }
 
@@ -243,13 +233,13 @@ mod tests {
         // One revolute joint about -y at the origin, tool 1 m along x: a positive angle
         // turns the tool towards +z (right-hand rule about -y).
         let mut b = SerialChainBuilder::default();
-        b.joint(-Vector3::y_axis(), Motion::Revolute);
+        b.joint(-Vector3::y_axis(), JointKind::Revolute);
         let chain = b.finish(Vector3::new(1.0, 0.0, 0.0));
         let p = chain.position(&[std::f64::consts::FRAC_PI_2]);
         assert!((p - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-15, "{p}");
         // A prismatic joint along x slides the tool by q.
         let mut b = SerialChainBuilder::default();
-        b.joint(Vector3::x_axis(), Motion::Prismatic);
+        b.joint(Vector3::x_axis(), JointKind::Prismatic);
         let chain = b.finish(Vector3::new(0.0, 0.2, 0.0));
         assert!((chain.position(&[0.3]) - Vector3::new(0.3, 0.2, 0.0)).norm() < 1e-15);
     }

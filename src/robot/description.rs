@@ -4,7 +4,7 @@
 //! exactly; everything after validation is in radians.
 
 use super::{Joint, JointKind, MAX_JOINTS, Robot};
-use crate::kinematics::{Chain, DhChain, DhLink, Motion, SerialChainBuilder};
+use crate::kinematics::{Chain, DhChain, DhLink, SerialChainBuilder};
 use crate::validation::{Problems, ValidationError};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -335,7 +335,7 @@ fn chain(convention: DhConvention, rows: &[[f64; 4]], flange: Option<Vector3<f64
             let mut b = SerialChainBuilder::default();
             for &[d, a, alpha, off] in rows {
                 b.fixed(Isometry3::from_parts(Translation3::identity(), rz(off)))
-                    .joint(Vector3::z_axis(), Motion::Revolute)
+                    .joint(Vector3::z_axis(), JointKind::Revolute)
                     .fixed(
                         Isometry3::translation(0.0, 0.0, d)
                             * Isometry3::translation(a, 0.0, 0.0)
@@ -353,7 +353,7 @@ fn chain(convention: DhConvention, rows: &[[f64; 4]], flange: Option<Vector3<f64
                         * Isometry3::translation(0.0, 0.0, d)
                         * Isometry3::from_parts(Translation3::identity(), rz(off)),
                 )
-                .joint(Vector3::z_axis(), Motion::Revolute);
+                .joint(Vector3::z_axis(), JointKind::Revolute);
             }
             Chain::Serial(b.finish(flange.unwrap_or_else(Vector3::zeros)))
         }

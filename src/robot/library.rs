@@ -8,6 +8,7 @@
 //! file name without the extension.
 
 use super::{Robot, RobotDescription, UrdfRobot};
+use crate::ValidationError;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -38,9 +39,58 @@ pub struct RobotLibrary {
     robots: Vec<Arc<Robot>>,
 }
 
+/// Why a robot file could not join the library; each names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum LibraryError {
+    /// The file or folder could not be read.
+    #[error("{path}: {source}")]
+    Unreadable {
+        /// The file or folder.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file is not JSON of a robot file's shape.
+    #[error("{file}: {source}")]
+    Shape {
+        /// The file.
+        file: String,
+        /// The parser's message.
+        source: serde_json::Error,
+    },
+    /// The robot it describes is invalid.
+    #[error("{file}: {source}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// Every problem, by pointer into the file.
+        source: ValidationError,
+    },
+    /// Its id is taken by a robot loaded earlier.
+    #[error("{file}: a robot with id '{id}' is already loaded")]
+    Duplicate {
+        /// The file.
+        file: String,
+        /// The id.
+        id: String,
+    },
+    /// A file of a folder failed; the folder is named first.
+    #[error("{dir}: {source}")]
+    InFolder {
+        /// The folder.
+        dir: String,
+        /// The file's error.
+        source: Box<LibraryError>,
+    },
+}
+
 /// A robot from one file's text; the error names the file and the field.
-fn parse(file: &str, text: &str) -> Result<Robot, String> {
+fn parse(file: &str, text: &str) -> Result<Robot, LibraryError> {
     let stem = file.rsplit_once('.').map_or(file, |(s, _)| s);
+    let shape = |source| LibraryError::Shape {
+        file: file.to_owned(),
+        source,
+    };
     let robot = if file.ends_with(".urdf") {
         let urdf = UrdfRobot {
             urdf: text.to_owned(),
@@ -50,25 +100,25 @@ fn parse(file: &str, text: &str) -> Result<Robot, String> {
         };
         urdf.validate_as(Some(stem))
     } else {
-        let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| format!("{file}: {e}"))?;
+        let value: serde_json::Value = serde_json::from_str(text).map_err(shape)?;
         if UrdfRobot::describes(&value) {
-            let urdf: UrdfRobot =
-                serde_json::from_value(value).map_err(|e| format!("{file}: {e}"))?;
+            let urdf: UrdfRobot = serde_json::from_value(value).map_err(shape)?;
             urdf.validate_as(Some(stem))
         } else {
-            let desc: RobotDescription =
-                serde_json::from_value(value).map_err(|e| format!("{file}: {e}"))?;
+            let desc: RobotDescription = serde_json::from_value(value).map_err(shape)?;
             desc.validate()
         }
     };
-    robot.map_err(|e| format!("{file}: {e}"))
+    robot.map_err(|source| LibraryError::Invalid {
+        file: file.to_owned(),
+        source,
+    })
 }
 
 impl RobotLibrary {
     /// The built-in robots. The files are part of the source tree and a test parses each,
     /// so a failure here is a build defect, reported with the file name.
-    pub fn built_in() -> Result<Self, String> {
+    pub fn built_in() -> Result<Self, LibraryError> {
         let mut lib = Self {
             robots: Vec::with_capacity(BUILT_IN.len()),
         };
@@ -81,11 +131,14 @@ impl RobotLibrary {
     /// Adds every `.json` and `.urdf` file of `dir`, in file-name order. An unreadable or
     /// invalid file, or an id already known, is an error naming the file: a service must
     /// not start with fewer robots than its operator asked for.
-    pub fn with_dir(mut self, dir: &Path) -> Result<Self, String> {
-        let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    pub fn with_dir(mut self, dir: &Path) -> Result<Self, LibraryError> {
+        let unreadable = |path: &Path, source| LibraryError::Unreadable {
+            path: path.display().to_string(),
+            source,
+        };
         let mut files = Vec::new();
-        for entry in entries {
-            let path = entry.map_err(|e| format!("{}: {e}", dir.display()))?.path();
+        for entry in std::fs::read_dir(dir).map_err(|e| unreadable(dir, e))? {
+            let path = entry.map_err(|e| unreadable(dir, e))?.path();
             let robot_file = path.extension().is_some_and(|x| x == "json" || x == "urdf");
             if robot_file && path.is_file() {
                 files.push(path);
@@ -93,23 +146,26 @@ impl RobotLibrary {
         }
         files.sort();
         for path in files {
-            let shown = path.display().to_string();
-            let text = std::fs::read_to_string(&path).map_err(|e| format!("{shown}: {e}"))?;
-            let name = path
-                .file_name()
-                .map_or(shown.clone(), |n| n.to_string_lossy().into_owned());
-            let robot = parse(&name, &text).map_err(|e| format!("{}: {e}", dir.display()))?;
-            self.add(&shown, robot)?;
+            let text = std::fs::read_to_string(&path).map_err(|e| unreadable(&path, e))?;
+            let name = path.file_name().map_or_else(
+                || path.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            let robot = parse(&name, &text).map_err(|e| LibraryError::InFolder {
+                dir: dir.display().to_string(),
+                source: Box::new(e),
+            })?;
+            self.add(&path.display().to_string(), robot)?;
         }
         Ok(self)
     }
 
-    fn add(&mut self, file: &str, robot: Robot) -> Result<(), String> {
+    fn add(&mut self, file: &str, robot: Robot) -> Result<(), LibraryError> {
         if self.get(robot.id()).is_some() {
-            return Err(format!(
-                "{file}: a robot with id '{}' is already loaded",
-                robot.id()
-            ));
+            return Err(LibraryError::Duplicate {
+                file: file.to_owned(),
+                id: robot.id().to_owned(),
+            });
         }
         self.robots.push(Arc::new(robot));
         Ok(())

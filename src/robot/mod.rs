@@ -10,36 +10,28 @@ mod description;
 mod library;
 mod urdf;
 
+pub use crate::kinematics::{JointKind, MAX_JOINTS, Unit};
 pub use description::{DhConvention, DhRow, JointDescription, RobotDescription};
-pub use library::RobotLibrary;
+pub use library::{LibraryError, RobotLibrary};
 pub use urdf::UrdfRobot;
 
 use crate::kinematics::Chain;
-use serde::{Deserialize, Serialize, Serializer};
+use serde::{Serialize, Serializer};
 use std::collections::BTreeMap;
 
-/// Most joints a robot may have; bounds per-sample scratch space and request size.
-pub const MAX_JOINTS: usize = 32;
-
-/// How a joint moves, which sets its unit: radians for revolute, metres for prismatic.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
-pub enum JointKind {
-    /// Turns about its axis; positions in rad, speeds in rad/s.
-    #[default]
-    Revolute,
-    /// Slides along its axis; positions in m, speeds in m/s.
-    Prismatic,
+/// A joint's position range `[min, max]` (rad or m); ±∞ when unbounded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointRange {
+    /// Lower limit.
+    pub min: f64,
+    /// Upper limit.
+    pub max: f64,
 }
 
-impl JointKind {
-    /// Unit of the joint's positions (`rad` or `m`); its speeds are that per second.
-    pub fn unit(self) -> &'static str {
-        match self {
-            JointKind::Revolute => "rad",
-            JointKind::Prismatic => "m",
-        }
+impl JointRange {
+    /// Whether `q` lies inside the range, ends included (NaN never does).
+    pub fn contains(&self, q: f64) -> bool {
+        q >= self.min && q <= self.max
     }
 }
 
@@ -63,6 +55,16 @@ pub struct Joint {
     /// Manufacturer's maximum speed (rad/s or m/s); `null` when only the request's
     /// profile applies.
     pub max_speed: Option<f64>,
+}
+
+impl Joint {
+    /// The position range.
+    pub fn range(&self) -> JointRange {
+        JointRange {
+            min: self.min,
+            max: self.max,
+        }
+    }
 }
 
 /// Writes an unbounded limit (±∞) as `null`, which JSON can carry and clients can test.
@@ -118,13 +120,13 @@ impl Robot {
     pub fn joint_names(&self) -> Vec<String> {
         self.joints.iter().map(|j| j.name.clone()).collect()
     }
-    /// Unit of each joint's positions, base first (`rad` or `m`).
-    pub fn joint_units(&self) -> Vec<&'static str> {
+    /// Unit of each joint's positions, base first.
+    pub fn joint_units(&self) -> Vec<Unit> {
         self.joints.iter().map(|j| j.kind.unit()).collect()
     }
-    /// Position limits `[min, max]` per joint (rad or m; ±∞ when unbounded).
-    pub fn joint_limits(&self) -> Vec<[f64; 2]> {
-        self.joints.iter().map(|j| [j.min, j.max]).collect()
+    /// Position limits per joint (rad or m; ±∞ when unbounded).
+    pub fn joint_limits(&self) -> Vec<JointRange> {
+        self.joints.iter().map(Joint::range).collect()
     }
 
     /// The description served to clients: id, name, dof, joints with limits, home, sources.

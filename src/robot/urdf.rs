@@ -9,7 +9,7 @@
 
 use super::description::MAX_LINK_M;
 use super::{Joint, JointKind, MAX_JOINTS, Robot};
-use crate::kinematics::{Chain, Motion, SerialChainBuilder};
+use crate::kinematics::{Chain, SerialChainBuilder};
 use crate::validation::{Problems, ValidationError};
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -45,6 +45,41 @@ pub struct UrdfRobot {
     pub tip_offset: Option<[f64; 3]>,
 }
 
+/// Why the streaming pass refused a document.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum OutlineError {
+    /// Not well-formed XML.
+    #[error("malformed XML at line {line}, column {column}: {message}")]
+    Malformed {
+        /// 1-based line.
+        line: u64,
+        /// 1-based column.
+        column: u64,
+        /// The parser's message.
+        message: String,
+    },
+    /// Nested deeper than `urdf-rs`'s recursive passes can take.
+    #[error("line {line}: elements nested deeper than {MAX_DEPTH} levels")]
+    TooDeep {
+        /// Where.
+        line: u64,
+    },
+    /// More elements than a robot needs.
+    #[error("line {line}: more than {MAX_ELEMENTS} elements")]
+    TooMany {
+        /// Where.
+        line: u64,
+    },
+    /// The root is not `<robot>`.
+    #[error("line {line}: the root element must be <robot>, not <{name}>")]
+    WrongRoot {
+        /// Where.
+        line: u64,
+        /// The root's name.
+        name: String,
+    },
+}
+
 /// Where each `<joint>` starts (1-based line), from the streaming pass.
 struct Outline {
     joint_lines: HashMap<String, u64>,
@@ -53,7 +88,7 @@ struct Outline {
 impl Outline {
     /// Checks the document is well-formed XML with a `<robot>` root, within the size
     /// limits, and notes the line of every joint.
-    fn read(text: &str) -> Result<Self, String> {
+    fn read(text: &str) -> Result<Self, OutlineError> {
         use xml::common::Position as _;
         use xml::reader::{EventReader, XmlEvent};
         let mut reader = EventReader::new(text.as_bytes());
@@ -62,12 +97,11 @@ impl Outline {
         loop {
             let event = reader.next().map_err(|e| {
                 let at = e.position();
-                format!(
-                    "malformed XML at line {}, column {}: {}",
-                    at.row + 1,
-                    at.column + 1,
-                    e.msg()
-                )
+                OutlineError::Malformed {
+                    line: at.row + 1,
+                    column: at.column + 1,
+                    message: e.msg().to_owned(),
+                }
             })?;
             let line = reader.position().row + 1;
             match event {
@@ -77,18 +111,16 @@ impl Outline {
                     depth += 1;
                     elements += 1;
                     if depth > MAX_DEPTH {
-                        return Err(format!(
-                            "line {line}: elements nested deeper than {MAX_DEPTH} levels"
-                        ));
+                        return Err(OutlineError::TooDeep { line });
                     }
                     if elements > MAX_ELEMENTS {
-                        return Err(format!("line {line}: more than {MAX_ELEMENTS} elements"));
+                        return Err(OutlineError::TooMany { line });
                     }
                     if depth == 1 && name.local_name != "robot" {
-                        return Err(format!(
-                            "line {line}: the root element must be <robot>, not <{}>",
-                            name.local_name
-                        ));
+                        return Err(OutlineError::WrongRoot {
+                            line,
+                            name: name.local_name,
+                        });
                     }
                     if depth == 2
                         && name.local_name == "joint"
@@ -136,7 +168,7 @@ impl UrdfRobot {
                 self.urdf.len()
             )));
         }
-        let outline = Outline::read(&self.urdf).map_err(fail)?;
+        let outline = Outline::read(&self.urdf).map_err(|e| fail(e.to_string()))?;
         let model = urdf_rs::read_from_string(&self.urdf)
             .map_err(|e| fail(format!("the URDF parser (urdf-rs) rejected it: {e}")))?;
         let chain = Tree::new(&model, &outline)?
@@ -392,15 +424,15 @@ fn add_joint(
         );
         return;
     }
-    let (motion, kind) = match j.joint_type {
+    let kind = match j.joint_type {
         JointType::Fixed => {
             if let Some(o) = origin(p, &what, &j.origin) {
                 builder.fixed(o);
             }
             return;
         }
-        JointType::Revolute | JointType::Continuous => (Motion::Revolute, JointKind::Revolute),
-        JointType::Prismatic => (Motion::Prismatic, JointKind::Prismatic),
+        JointType::Revolute | JointType::Continuous => JointKind::Revolute,
+        JointType::Prismatic => JointKind::Prismatic,
         JointType::Floating | JointType::Planar | JointType::Spherical => {
             let t = format!("{:?}", j.joint_type).to_lowercase();
             p.push(
@@ -429,17 +461,13 @@ fn add_joint(
     let Some(o) = origin(p, &what, &j.origin) else {
         return;
     };
-    builder.fixed(o).joint(axis, motion);
+    builder.fixed(o).joint(axis, kind);
     let (lo, hi) = if j.joint_type == JointType::Continuous {
         (f64::NEG_INFINITY, f64::INFINITY)
     } else {
         (j.limit.lower, j.limit.upper)
     };
-    let unit = if kind == JointKind::Prismatic {
-        "m"
-    } else {
-        "rad"
-    };
+    let unit = kind.unit();
     let max = if kind == JointKind::Prismatic {
         MAX_LINK_M
     } else {

@@ -17,13 +17,75 @@
 //! X. Jiang, S. Li, "BAS: Beetle Antennae Search Algorithm for Optimization Problems" (2017).
 
 use super::{Objective, SampleSolver};
+use crate::validation::{Count, Documented, Limits, Problems, Range};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
 
-/// BAS parameters; see the README for their trade-offs.
+/// Antenna factor c1 (eq. 12) when the request gives none.
+const DEFAULT_C1: f64 = 1.0;
+/// Step factor c2 (eq. 13) when the request gives none; 1 makes the step land on the
+/// better antenna.
+const DEFAULT_C2: f64 = 1.0;
+/// Explorations per round when the request gives none.
+const DEFAULT_EXPLORATIONS: u64 = 8;
+/// Range of c1 and c2.
+const FACTOR: Range = Range::positive(1e3);
+
+/// BAS parameters as a request gives them; absent ones take the defaults.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct BasRequest {
+    /// Antenna length factor c1 (eq. 12); default 1. Larger shortens the transient but
+    /// makes joint velocities oscillate longer (paper, Fig. 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c1: Option<f64>,
+    /// Step factor c2 (eq. 13); default 1, where the step lands on the better antenna.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c2: Option<f64>,
+    /// Explorations n per round; default 8. More converge in fewer rounds with fewer
+    /// oscillations, at more cost per round (paper, Fig. 4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub explorations: Option<u64>,
+}
+
+impl BasRequest {
+    /// The validated parameters; pointers relative to the solver object.
+    pub(crate) fn validate(&self, p: &mut Problems, limits: &Limits) -> Option<BasParams> {
+        let c1 = p.within("/c1", self.c1.unwrap_or(DEFAULT_C1), FACTOR);
+        let c2 = p.within("/c2", self.c2.unwrap_or(DEFAULT_C2), FACTOR);
+        let n = p.count(
+            "/explorations",
+            self.explorations.unwrap_or(DEFAULT_EXPLORATIONS),
+            explorations(limits),
+        );
+        Some(BasParams {
+            c1: c1?,
+            c2: c2?,
+            explorations: n? as u32,
+        })
+    }
+}
+
+/// Range of `explorations` under the server's cap.
+fn explorations(limits: &Limits) -> Count {
+    Count::new(1, limits.max_explorations)
+}
+
+/// The documented bounds of [`BasRequest`].
+pub(crate) fn documented(limits: &Limits) -> [Documented; 3] {
+    [
+        Documented::number("BasRequest", "c1", FACTOR),
+        Documented::number("BasRequest", "c2", FACTOR),
+        Documented::count("BasRequest", "explorations", explorations(limits)),
+    ]
+}
+
+/// Validated BAS parameters.
 #[derive(Debug, Clone, PartialEq)]
-pub struct BasParams {
+pub(crate) struct BasParams {
     /// Antenna length factor c1 (eq. 12): larger explores further per exploration, which
     /// shortens the transient but makes joint velocities oscillate longer.
     pub c1: f64,
@@ -36,7 +98,7 @@ pub struct BasParams {
 
 /// The BAS solver, with its generator and scratch space.
 #[derive(Debug)]
-pub struct Bas {
+pub(crate) struct Bas {
     params: BasParams,
     rng: ChaCha8Rng,
     beetle: Vec<f64>,
@@ -60,7 +122,7 @@ const MAX_REACH: f64 = 1024.0;
 
 impl Bas {
     /// A BAS solver for `dof` joints; the generator is ChaCha8 seeded with `seed`.
-    pub fn new(params: BasParams, dof: usize, seed: u64) -> Self {
+    pub(crate) fn new(params: BasParams, dof: usize, seed: u64) -> Self {
         Self {
             params,
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -149,5 +211,59 @@ impl SampleSolver for Bas {
         }
         self.last_improved = best_fitness < start_fitness;
         best_fitness
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solve::testing::{assert_rounds_converge_inside_the_box, settings};
+    use crate::solve::{Objective, SolverSettings};
+    use serde_json::json;
+
+    #[test]
+    fn rounds_converge_inside_the_box() {
+        assert_rounds_converge_inside_the_box(&settings(json!({"algorithm": "bas"})));
+    }
+
+    /// With c2 = 1 the step lands on the better antenna, whose fitness is reused: two
+    /// evaluations per exploration; any other c2 costs a third for the step.
+    #[test]
+    fn a_unit_step_factor_reuses_the_antenna_fitness() {
+        let lib = crate::RobotLibrary::built_in().expect("robots");
+        let robot = lib.get("kuka-iiwa7-r800").expect("robot");
+        let home = robot.home().to_vec();
+        let lower: Vec<f64> = home.iter().map(|q| q - 0.1).collect();
+        let upper: Vec<f64> = home.iter().map(|q| q + 0.1).collect();
+        let target = robot.chain().position(&upper);
+        for (c2, per_exploration) in [(1.0, 2), (0.5, 3)] {
+            let SolverSettings::Bas(p) = settings(json!({"c2": c2, "explorations": 8})) else {
+                panic!("BAS settings");
+            };
+            let mut bas = Bas::new(p, 7, 1);
+            let mut objective = Objective::new(robot.chain(), target, &lower, &upper, None);
+            let f0 = objective.fitness(&home);
+            let mut best = vec![0.0; 7];
+            bas.round(&mut objective, &home, f0, &mut best, 0);
+            assert_eq!(
+                objective.evaluations(),
+                1 + 8 * per_exploration,
+                "c2 = {c2}"
+            );
+        }
+    }
+
+    #[test]
+    fn parameters_are_validated_against_their_ranges() {
+        let mut p = Problems::default();
+        let r = BasRequest {
+            c1: Some(0.0),
+            c2: Some(2e3),
+            explorations: Some(0),
+        };
+        assert!(r.validate(&mut p, &Limits::default()).is_none());
+        let e = p.finish().expect_err("three errors");
+        let pointers: Vec<&str> = e.errors.iter().map(|e| e.pointer.as_str()).collect();
+        assert_eq!(pointers, ["/c1", "/c2", "/explorations"]);
     }
 }

@@ -13,14 +13,78 @@
 //! and Damped Least Squares methods" (2004).
 
 use super::{Objective, SampleSolver};
+use crate::validation::{Count, Documented, Limits, Problems, Range};
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// Halvings of a step that made things worse before the round gives up.
 const MAX_HALVINGS: u32 = 4;
+/// Damping μ (m) when the request gives none.
+const DEFAULT_DAMPING_M: f64 = 0.01;
+/// Gauss–Newton iterations per round when the request gives none.
+const DEFAULT_ITERATIONS: u64 = 20;
+/// Range of the damping (m).
+const DAMPING: Range = Range::positive(10.0);
+/// Each round stops iterating at this fraction of the error band.
+const TOLERANCE_OF_BAND: f64 = 0.01;
 
-/// DLS parameters; see the README for their trade-offs.
+/// DLS parameters as a request gives them; absent ones take the defaults.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct DlsRequest {
+    /// Damping μ (m) in `Δθ = Jᵀ(JJᵀ + μ²I)⁻¹e`; default 0.01. Larger is steadier near
+    /// singularities, smaller converges faster.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<f64>,
+    /// Gauss–Newton iterations per round; default 20. Each round stops early at 1% of
+    /// the error band.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<u64>,
+}
+
+impl DlsRequest {
+    /// The validated parameters for error band `band` (`None` when the band itself is
+    /// invalid); pointers relative to the solver object.
+    pub(crate) fn validate(
+        &self,
+        p: &mut Problems,
+        limits: &Limits,
+        band: Option<f64>,
+    ) -> Option<DlsParams> {
+        let damping = p.within(
+            "/damping",
+            self.damping.unwrap_or(DEFAULT_DAMPING_M),
+            DAMPING,
+        );
+        let iterations = p.count(
+            "/iterations",
+            self.iterations.unwrap_or(DEFAULT_ITERATIONS),
+            Count::new(1, limits.max_iterations),
+        );
+        Some(DlsParams {
+            damping: damping?,
+            iterations: iterations? as u32,
+            tolerance: band? * TOLERANCE_OF_BAND,
+        })
+    }
+}
+
+/// The documented bounds of [`DlsRequest`].
+pub(crate) fn documented(limits: &Limits) -> [Documented; 2] {
+    [
+        Documented::number("DlsRequest", "damping", DAMPING),
+        Documented::count(
+            "DlsRequest",
+            "iterations",
+            Count::new(1, limits.max_iterations),
+        ),
+    ]
+}
+
+/// Validated DLS parameters.
 #[derive(Debug, Clone, PartialEq)]
-pub struct DlsParams {
+pub(crate) struct DlsParams {
     /// Damping μ (m): larger is steadier near singularities, smaller converges faster.
     pub damping: f64,
     /// Iterations per round.
@@ -29,9 +93,16 @@ pub struct DlsParams {
     pub tolerance: f64,
 }
 
+impl DlsParams {
+    /// Stops each round at the same fraction of a new band.
+    pub(crate) fn set_band(&mut self, band: f64) {
+        self.tolerance = band * TOLERANCE_OF_BAND;
+    }
+}
+
 /// The DLS solver with its scratch space.
 #[derive(Debug)]
-pub struct Dls {
+pub(crate) struct Dls {
     params: DlsParams,
     columns: Vec<Vector3<f64>>,
     step: Vec<f64>,
@@ -40,7 +111,7 @@ pub struct Dls {
 
 impl Dls {
     /// A DLS solver for `dof` joints.
-    pub fn new(params: DlsParams, dof: usize) -> Self {
+    pub(crate) fn new(params: DlsParams, dof: usize) -> Self {
         Self {
             params,
             columns: vec![Vector3::zeros(); dof],
@@ -101,5 +172,35 @@ impl SampleSolver for Dls {
 
     fn is_deterministic(&self) -> bool {
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solve::testing::{assert_rounds_converge_inside_the_box, settings};
+    use serde_json::json;
+
+    #[test]
+    fn rounds_converge_inside_the_box() {
+        assert_rounds_converge_inside_the_box(&settings(json!({"algorithm": "dls"})));
+    }
+
+    #[test]
+    fn the_tolerance_follows_the_band() {
+        let mut p = Problems::default();
+        let d = DlsRequest::default()
+            .validate(&mut p, &Limits::default(), Some(1e-3))
+            .expect("valid");
+        assert_eq!(d.tolerance, 1e-5);
+        let mut d = d;
+        d.set_band(1e-2);
+        assert_eq!(d.tolerance, 1e-4);
+        let r = DlsRequest {
+            damping: Some(-1.0),
+            iterations: Some(2000),
+        };
+        assert!(r.validate(&mut p, &Limits::default(), Some(1e-3)).is_none());
+        assert_eq!(p.finish().expect_err("errors").errors.len(), 2);
     }
 }

@@ -12,13 +12,107 @@
 //! interval-schemata", FOGA 2 (1993), for BLX-α.
 
 use super::Objective;
-use super::population::{Method, Population};
+use super::population::{Generation, Population, PopulationParams, validate_size};
+use crate::validation::{Count, Documented, Limits, Problems, Range};
 use rand::Rng;
 use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
 
-/// GA parameters.
+/// Defaults: crossover probability, per-gene mutation probability, mutation standard
+/// deviation (box widths), elite count.
+const DEFAULT_CROSSOVER: f64 = 0.9;
+const DEFAULT_MUTATION_RATE: f64 = 0.1;
+const DEFAULT_MUTATION_SCALE: f64 = 0.1;
+const DEFAULT_ELITE: u64 = 2;
+/// Range of a probability.
+const PROBABILITY: Range = Range::closed(0.0, 1.0);
+/// Range of the mutation scale (box widths).
+const MUTATION_SCALE: Range = Range::positive(1.0);
+/// Widest elite range: one less than the largest population.
+const ELITE: Count = Count::new(0, 999);
+
+/// GA parameters as a request gives them; absent ones take the defaults.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct GaRequest {
+    /// Candidates per generation; default 20.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub population: Option<u64>,
+    /// Generations per round; default 10. The population carries over between rounds at
+    /// a sample.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<u64>,
+    /// Probability that a child blends its parents (BLX-0.5); default 0.9.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crossover_rate: Option<f64>,
+    /// Probability that a gene mutates; default 0.1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mutation_rate: Option<f64>,
+    /// Mutation standard deviation (box widths); default 0.1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mutation_scale: Option<f64>,
+    /// Candidates carried unchanged into the next generation (fewer than `population`); default 2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elite: Option<u64>,
+}
+
+impl GaRequest {
+    /// The validated parameters; pointers relative to the solver object.
+    pub(crate) fn validate(
+        &self,
+        p: &mut Problems,
+        limits: &Limits,
+    ) -> Option<(PopulationParams, GaParams)> {
+        let crossover = p.within(
+            "/crossover_rate",
+            self.crossover_rate.unwrap_or(DEFAULT_CROSSOVER),
+            PROBABILITY,
+        );
+        let mutation = p.within(
+            "/mutation_rate",
+            self.mutation_rate.unwrap_or(DEFAULT_MUTATION_RATE),
+            PROBABILITY,
+        );
+        let scale = p.within(
+            "/mutation_scale",
+            self.mutation_scale.unwrap_or(DEFAULT_MUTATION_SCALE),
+            MUTATION_SCALE,
+        );
+        let size = validate_size(p, self.population, self.iterations, limits);
+        let elite = match size {
+            Some(s) => p.count(
+                "/elite",
+                self.elite.unwrap_or(DEFAULT_ELITE),
+                Count::new(0, u64::from(s.size) - 1),
+            ),
+            None => None,
+        };
+        Some((
+            size?,
+            GaParams {
+                crossover_rate: crossover?,
+                mutation_rate: mutation?,
+                mutation_scale: scale?,
+                elite: elite? as u32,
+            },
+        ))
+    }
+}
+
+/// The documented bounds of [`GaRequest`]'s own parameters.
+pub(crate) fn documented() -> [Documented; 4] {
+    [
+        Documented::number("GaRequest", "crossover_rate", PROBABILITY),
+        Documented::number("GaRequest", "mutation_rate", PROBABILITY),
+        Documented::number("GaRequest", "mutation_scale", MUTATION_SCALE),
+        Documented::count("GaRequest", "elite", ELITE),
+    ]
+}
+
+/// Validated GA parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GaParams {
+pub(crate) struct GaParams {
     /// Probability that a child blends its parents rather than copying one.
     pub crossover_rate: f64,
     /// Probability that a gene is mutated.
@@ -34,7 +128,7 @@ const BLEND_ALPHA: f64 = 0.5;
 
 /// The GA's state between generations.
 #[derive(Debug)]
-pub struct Ga {
+pub(crate) struct Ga {
     params: GaParams,
     next: Vec<f64>,
     order: Vec<usize>,
@@ -42,7 +136,7 @@ pub struct Ga {
 
 impl Ga {
     /// A GA for `size` candidates of `dim` joints.
-    pub fn new(params: GaParams, size: usize, dim: usize) -> Self {
+    pub(crate) fn new(params: GaParams, size: usize, dim: usize) -> Self {
         Self {
             params,
             next: vec![0.0; size * dim],
@@ -62,7 +156,7 @@ impl Ga {
     }
 }
 
-impl Method for Ga {
+impl Generation for Ga {
     fn start_sample(&mut self, _: &Population) {}
 
     fn generation(&mut self, pop: &mut Population, objective: &mut Objective<'_>) {
@@ -101,5 +195,31 @@ impl Method for Ga {
         for i in elite..n {
             pop.evaluate(i, objective);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solve::testing::{assert_rounds_converge_inside_the_box, settings};
+    use serde_json::json;
+
+    #[test]
+    fn rounds_converge_inside_the_box() {
+        assert_rounds_converge_inside_the_box(&settings(json!({"algorithm": "ga", "seed": 7})));
+    }
+
+    #[test]
+    fn the_elite_must_leave_room_for_children() {
+        let mut p = Problems::default();
+        let r = GaRequest {
+            population: Some(10),
+            elite: Some(10),
+            ..GaRequest::default()
+        };
+        assert!(r.validate(&mut p, &Limits::default()).is_none());
+        let e = p.finish().expect_err("elite too large");
+        assert_eq!(e.errors[0].pointer, "/elite");
+        assert!(e.errors[0].message.contains("[0, 9]"), "{e}");
     }
 }

@@ -1,129 +1,42 @@
 //! One trait for "the best joints for this sample inside this box", and one file per
-//! method. The plan loop ([`crate::plan`]) owns time, the box, the accept rule and the
-//! round cap; a solver only searches.
+//! method, each owning its request parameters, defaults, ranges and validation. The
+//! plan loop ([`crate::plan`]) owns time, the box, the accept rule and the round cap; a
+//! solver only searches.
 //!
-//! Every candidate a solver evaluates goes through [`Objective`], which clamps it into
-//! the box (the paper's searching limit `R(·)`, eq. 10), counts forward-kinematics
-//! evaluations, and prices the workspace constraint. Because a round's answer is never
-//! worse than its start and the start always satisfies the workspace, no accepted sample
-//! can leave the workspace.
+//! Every candidate a solver evaluates goes through the sample's objective
+//! (`objective.rs`), which clamps it into the box (the paper's searching limit `R(·)`,
+//! eq. 10), counts forward-kinematics evaluations, and prices the workspace constraint.
+//! Because a round's answer is never worse than its start and the start always satisfies
+//! the workspace, no accepted sample can leave the workspace.
+//!
+//! What a library user sees is the request side: [`SolverRequest`] (the `solver` member
+//! of a plan request), [`Algorithm`] and each algorithm's parameter struct.
 
 mod bas;
 mod dls;
 mod firefly;
 mod ga;
+mod objective;
 mod population;
 mod pso;
 mod qpso;
+mod settings;
 
-pub use bas::{Bas, BasParams};
-pub use dls::{Dls, DlsParams};
-pub use firefly::{Firefly, FireflyParams};
-pub use ga::{Ga, GaParams};
-pub use population::{Method, Population, PopulationParams, PopulationSolver};
-pub use pso::{Pso, PsoParams};
-pub use qpso::{Qpso, QpsoParams};
+pub use bas::BasRequest;
+pub use dls::DlsRequest;
+pub use firefly::FireflyRequest;
+pub use ga::GaRequest;
+pub use pso::PsoRequest;
+pub use qpso::QpsoRequest;
+pub use settings::{Algorithm, MethodRequest, SolverCommon, SolverRequest};
 
-use crate::kinematics::Chain;
-use crate::task::Workspace;
-use nalgebra::Vector3;
+pub(crate) use objective::{Objective, Workspace};
+pub(crate) use settings::{AcceptRule, Budget, SolverSettings, documented};
 
-/// Added to the fitness of a point outside the workspace. Larger than any squared
-/// distance a validated task can produce (coordinates are bounded by
-/// [`crate::task::MAX_COORDINATE_M`] and robots by their link lengths), so every point
-/// inside the workspace beats every point outside it.
-const OUTSIDE_PENALTY: f64 = 1e12;
-
-/// A validated solver choice with its parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SolverSettings {
-    /// Beetle Antennae Search, the paper's method.
-    Bas(BasParams),
-    /// Damped least squares on the position Jacobian, the conventional baseline.
-    Dls(DlsParams),
-    /// A population method of the paper's comparison.
-    Population(PopulationParams, PopulationMethod),
-}
-
-/// The population methods the paper compares BAS against.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum PopulationMethod {
-    /// Real-coded genetic algorithm.
-    Ga(GaParams),
-    /// Particle swarm optimisation.
-    Pso(PsoParams),
-    /// Firefly algorithm.
-    Firefly(FireflyParams),
-    /// Quantum-behaved PSO.
-    Qpso(QpsoParams),
-}
-
-impl SolverSettings {
-    /// The algorithm's name as used in requests (`bas`, `dls`).
-    pub fn algorithm(&self) -> &'static str {
-        match self {
-            SolverSettings::Bas(_) => "bas",
-            SolverSettings::Dls(_) => "dls",
-            SolverSettings::Population(_, PopulationMethod::Ga(_)) => "ga",
-            SolverSettings::Population(_, PopulationMethod::Pso(_)) => "pso",
-            SolverSettings::Population(_, PopulationMethod::Firefly(_)) => "firefly",
-            SolverSettings::Population(_, PopulationMethod::Qpso(_)) => "qpso",
-        }
-    }
-
-    /// A solver for a robot with `dof` joints, seeded with `seed`.
-    pub fn build(&self, dof: usize, seed: u64) -> Box<dyn SampleSolver> {
-        match self {
-            SolverSettings::Bas(p) => Box::new(Bas::new(p.clone(), dof, seed)),
-            SolverSettings::Dls(p) => Box::new(Dls::new(p.clone(), dof)),
-            SolverSettings::Population(pop, method) => {
-                let n = pop.size as usize;
-                match *method {
-                    PopulationMethod::Ga(p) => {
-                        Box::new(PopulationSolver::new(Ga::new(p, n, dof), *pop, dof, seed))
-                    }
-                    PopulationMethod::Pso(p) => {
-                        Box::new(PopulationSolver::new(Pso::new(p, n, dof), *pop, dof, seed))
-                    }
-                    PopulationMethod::Firefly(p) => Box::new(PopulationSolver::new(
-                        Firefly::new(p, n, dof),
-                        *pop,
-                        dof,
-                        seed,
-                    )),
-                    PopulationMethod::Qpso(p) => {
-                        Box::new(PopulationSolver::new(Qpso::new(p, n, dof), *pop, dof, seed))
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// When the plan loop accepts a sample (Algorithm 1, line 16) and when it gives up.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AcceptRule {
-    /// Accept when the position error is at most this (m).
-    pub error_band: f64,
-    /// Rounds per sample before the best point is taken and the sample flagged.
-    pub max_rounds: u32,
-    /// Spend exactly this much per sample instead of stopping at the band (the paper's
-    /// equal-budget comparison); the rounds are still capped by `max_rounds`.
-    pub budget: Option<Budget>,
-}
-
-/// A per-sample budget for equal-budget comparisons.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Budget {
-    /// At least this many forward-kinematics evaluations (whole rounds: the last round
-    /// may pass it).
-    Evaluations(u64),
-    /// Rounds until this much wall time has passed at the sample.
-    Time(std::time::Duration),
-}
+use population::{Generation, PopulationParams, PopulationSolver};
 
 /// A per-sample search method.
-pub trait SampleSolver {
+pub(crate) trait SampleSolver {
     /// One round of search for the sample that `objective` describes, from `start`
     /// (inside the box, fitness `start_fitness`). Leaves the best point seen, `start`
     /// included, in `best` and returns its fitness, so a round never makes things worse.
@@ -144,108 +57,88 @@ pub trait SampleSolver {
     }
 }
 
-/// The objective of one sample (eq. 4) inside its box: squared distance from the
-/// target, plus a penalty outside the workspace.
-#[derive(Debug)]
-pub struct Objective<'a> {
-    chain: &'a Chain,
-    target: Vector3<f64>,
-    lower: &'a [f64],
-    upper: &'a [f64],
-    workspace: Option<&'a crate::task::Workspace>,
-    evaluations: u64,
+impl SolverSettings {
+    /// A solver for a robot with `dof` joints, seeded with `seed`.
+    pub(crate) fn build(&self, dof: usize, seed: u64) -> Box<dyn SampleSolver> {
+        fn swarm<M: Generation + 'static>(
+            method: M,
+            size: PopulationParams,
+            dof: usize,
+            seed: u64,
+        ) -> Box<dyn SampleSolver> {
+            Box::new(PopulationSolver::new(method, size, dof, seed))
+        }
+        let n = |s: &PopulationParams| s.size as usize;
+        match self {
+            SolverSettings::Bas(p) => Box::new(bas::Bas::new(p.clone(), dof, seed)),
+            SolverSettings::Dls(p) => Box::new(dls::Dls::new(p.clone(), dof)),
+            SolverSettings::Ga(s, p) => swarm(ga::Ga::new(*p, n(s), dof), *s, dof, seed),
+            SolverSettings::Pso(s, p) => swarm(pso::Pso::new(*p, n(s), dof), *s, dof, seed),
+            SolverSettings::Firefly(s, p) => {
+                swarm(firefly::Firefly::new(*p, n(s), dof), *s, dof, seed)
+            }
+            SolverSettings::Qpso(s, p) => swarm(qpso::Qpso::new(*p, n(s), dof), *s, dof, seed),
+        }
+    }
 }
 
-impl<'a> Objective<'a> {
-    /// The objective for reaching `target` with joints in `[lower, upper]`.
-    pub fn new(
-        chain: &'a Chain,
-        target: Vector3<f64>,
-        lower: &'a [f64],
-        upper: &'a [f64],
-        workspace: Option<&'a Workspace>,
-    ) -> Self {
-        Self {
-            chain,
-            target,
-            lower,
-            upper,
-            workspace,
-            evaluations: 0,
-        }
+#[cfg(test)]
+pub(crate) mod testing {
+    //! What the solvers' unit tests share: a 7-joint arm, a box around its home pose and
+    //! a target inside it, and the check that rounds only improve, stay in the box and
+    //! get close.
+
+    use super::*;
+    use crate::RobotLibrary;
+    use crate::validation::Limits;
+
+    /// The settings `solver` (a solver object) validates into.
+    pub(crate) fn settings(solver: serde_json::Value) -> SolverSettings {
+        let request = SolverRequest::from_object(&solver).expect("solver object");
+        let mut p = crate::validation::Problems::default();
+        let (_, settings) = request
+            .validate(&mut p, &Limits::default())
+            .expect("valid settings");
+        settings
     }
 
-    /// The target position (m).
-    pub fn target(&self) -> Vector3<f64> {
-        self.target
-    }
-
-    /// Forward-kinematics evaluations so far.
-    pub fn evaluations(&self) -> u64 {
-        self.evaluations
-    }
-
-    /// Prices an end-effector position: `‖p_d − p‖²`, plus the workspace penalty.
-    #[inline]
-    fn price(&self, p: &Vector3<f64>) -> f64 {
-        let o = (self.target - p).norm_squared();
-        match self.workspace {
-            Some(w) => {
-                let out = w.excess_squared(p);
-                if out > 0.0 {
-                    o + OUTSIDE_PENALTY + out
-                } else {
-                    o
-                }
+    /// From a start far from the target, 30 rounds lower the error by four orders of
+    /// magnitude, and every round's answer lies inside the box and is never worse than
+    /// its start.
+    pub(crate) fn assert_rounds_converge_inside_the_box(settings: &SolverSettings) {
+        let lib = RobotLibrary::built_in().expect("robots");
+        let robot = lib.get("kuka-iiwa7-r800").expect("robot");
+        let chain = robot.chain();
+        let home = robot.home().to_vec();
+        // A target the arm reaches by moving every joint 0.2 rad.
+        let goal: Vec<f64> = home.iter().map(|q| q + 0.2).collect();
+        let target = chain.position(&goal);
+        let lower: Vec<f64> = home.iter().map(|q| q - 0.3).collect();
+        let upper: Vec<f64> = home.iter().map(|q| q + 0.3).collect();
+        let mut solver = settings.build(7, 7);
+        let mut objective = Objective::new(chain, target, &lower, &upper, None);
+        let mut current = home.clone();
+        let start_fitness = objective.fitness(&current);
+        let mut fitness = start_fitness;
+        let mut best = vec![0.0; 7];
+        for attempt in 0..30 {
+            let f = solver.round(&mut objective, &current, fitness, &mut best, attempt);
+            assert!(f <= fitness, "{settings:?}: a round made things worse");
+            for (i, q) in best.iter().enumerate() {
+                assert!(
+                    (lower[i]..=upper[i]).contains(q),
+                    "{settings:?}: joint {i} = {q} left its box"
+                );
             }
-            None => o,
+            assert_eq!(f, objective.fitness(&best), "fitness mismatch");
+            current.copy_from_slice(&best);
+            fitness = f;
         }
-    }
-
-    /// Fitness of `q` (one forward-kinematics evaluation).
-    #[inline]
-    pub fn fitness(&mut self, q: &[f64]) -> f64 {
-        self.evaluations += 1;
-        self.price(&self.chain.position(q))
-    }
-
-    /// `out = R(base + scale·dir)`: a point along `dir`, clamped into the box (eq. 10).
-    #[inline]
-    pub fn clamped_step(&self, base: &[f64], dir: &[f64], scale: f64, out: &mut [f64]) {
-        let bounds = self.lower.iter().zip(self.upper);
-        for (((o, &b), &d), (&lo, &hi)) in out.iter_mut().zip(base).zip(dir).zip(bounds) {
-            // max/min rather than clamp: clamp panics on lo > hi, which validation excludes.
-            *o = (b + scale * d).max(lo).min(hi);
-        }
-    }
-
-    /// Joints from box coordinates: `q = lower + u·(upper − lower)`, kept inside the box
-    /// against rounding.
-    #[inline]
-    pub fn from_unit(&self, u: &[f64], q: &mut [f64]) {
-        let bounds = self.lower.iter().zip(self.upper);
-        for ((q, &u), (&lo, &hi)) in q.iter_mut().zip(u).zip(bounds) {
-            *q = (lo + u * (hi - lo)).max(lo).min(hi);
-        }
-    }
-
-    /// Box coordinates of joints inside the box; 0 for a joint whose box has no width.
-    pub fn to_unit(&self, q: &[f64], u: &mut [f64]) {
-        let bounds = self.lower.iter().zip(self.upper);
-        for ((u, &q), (&lo, &hi)) in u.iter_mut().zip(q).zip(bounds) {
-            let w = hi - lo;
-            *u = if w > 0.0 {
-                ((q - lo) / w).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-        }
-    }
-
-    /// End-effector position and position Jacobian columns at `q` (counted as one
-    /// forward-kinematics evaluation).
-    pub fn jacobian(&mut self, q: &[f64], columns: &mut [Vector3<f64>]) -> Vector3<f64> {
-        self.evaluations += 1;
-        self.chain.position_jacobian(q, columns)
+        assert!(
+            fitness < start_fitness * 1e-4,
+            "{settings:?}: error only fell from {} to {} m",
+            start_fitness.sqrt(),
+            fitness.sqrt()
+        );
     }
 }

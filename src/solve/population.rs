@@ -14,12 +14,58 @@
 //! population, so a round never returns worse than its start.
 
 use super::{Objective, SampleSolver};
+use crate::validation::{Count, Documented, Limits, Problems};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// Candidates per generation when the request gives none.
+const DEFAULT_POPULATION: u64 = 20;
+/// Generations per round when the request gives none.
+const DEFAULT_ITERATIONS: u64 = 10;
+/// Range of the population size.
+const POPULATION: Count = Count::new(2, 1_000);
+
+/// The population size and generations per round of a request (`population`,
+/// `iterations`), validated; pointers relative to the solver object.
+pub(crate) fn validate_size(
+    p: &mut Problems,
+    population: Option<u64>,
+    iterations: Option<u64>,
+    limits: &Limits,
+) -> Option<PopulationParams> {
+    let size = p.count(
+        "/population",
+        population.unwrap_or(DEFAULT_POPULATION),
+        POPULATION,
+    );
+    let iterations = p.count(
+        "/iterations",
+        iterations.unwrap_or(DEFAULT_ITERATIONS),
+        Count::new(1, limits.max_iterations),
+    );
+    Some(PopulationParams {
+        size: size? as u32,
+        iterations: iterations? as u32,
+    })
+}
+
+/// The documented bounds of `population` and `iterations` in every population method's
+/// request.
+pub(crate) fn documented(limits: &Limits) -> Vec<Documented> {
+    ["GaRequest", "PsoRequest", "FireflyRequest", "QpsoRequest"]
+        .into_iter()
+        .flat_map(|schema| {
+            [
+                Documented::count(schema, "population", POPULATION),
+                Documented::count(schema, "iterations", Count::new(1, limits.max_iterations)),
+            ]
+        })
+        .collect()
+}
+
 /// Settings every population method has.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PopulationParams {
+pub(crate) struct PopulationParams {
     /// Candidates per generation.
     pub size: u32,
     /// Generations (iterations) per round.
@@ -28,21 +74,21 @@ pub struct PopulationParams {
 
 /// The population of one sample, in box coordinates.
 #[derive(Debug)]
-pub struct Population {
+pub(crate) struct Population {
     /// Joints.
-    pub dim: usize,
+    pub(crate) dim: usize,
     /// Candidates, row-major: candidate `i` is `x[i*dim..(i+1)*dim]`.
-    pub x: Vec<f64>,
+    pub(crate) x: Vec<f64>,
     /// Their fitness.
-    pub fitness: Vec<f64>,
+    pub(crate) fitness: Vec<f64>,
     /// Best point seen at this sample (box coordinates) and its fitness.
-    pub best: Vec<f64>,
+    pub(crate) best: Vec<f64>,
     /// Fitness of `best`.
-    pub best_fitness: f64,
+    best_fitness: f64,
     /// The generator (ChaCha8, seeded per plan).
-    pub rng: ChaCha8Rng,
+    pub(crate) rng: ChaCha8Rng,
     /// Generations run at this sample so far.
-    pub generation: u32,
+    pub(crate) generation: u32,
     joints: Vec<f64>,
 }
 
@@ -61,28 +107,28 @@ impl Population {
     }
 
     /// Number of candidates.
-    pub fn size(&self) -> usize {
+    pub(crate) fn size(&self) -> usize {
         self.fitness.len()
     }
 
     /// Candidate `i`.
-    pub fn candidate(&self, i: usize) -> &[f64] {
+    pub(crate) fn candidate(&self, i: usize) -> &[f64] {
         &self.x[i * self.dim..(i + 1) * self.dim]
     }
 
     /// Candidate `i`, mutable.
-    pub fn candidate_mut(&mut self, i: usize) -> &mut [f64] {
+    fn candidate_mut(&mut self, i: usize) -> &mut [f64] {
         &mut self.x[i * self.dim..(i + 1) * self.dim]
     }
 
     /// A uniform draw in `[0, 1)`.
-    pub fn uniform(&mut self) -> f64 {
+    pub(crate) fn uniform(&mut self) -> f64 {
         self.rng.random::<f64>()
     }
 
     /// Clamps candidate `i` into the box (`R(·)`, eq. 10), evaluates it, records it, and
     /// updates the best point. Returns its fitness.
-    pub fn evaluate(&mut self, i: usize, objective: &mut Objective<'_>) -> f64 {
+    pub(crate) fn evaluate(&mut self, i: usize, objective: &mut Objective<'_>) -> f64 {
         let dim = self.dim;
         for u in &mut self.x[i * dim..(i + 1) * dim] {
             *u = u.clamp(0.0, 1.0);
@@ -94,7 +140,7 @@ impl Population {
 
     fn evaluate_point_at(&mut self, offset: usize, objective: &mut Objective<'_>) -> f64 {
         let u = &self.x[offset..offset + self.dim];
-        objective.from_unit(u, &mut self.joints);
+        objective.box_to_joints(u, &mut self.joints);
         let f = objective.fitness(&self.joints);
         if f < self.best_fitness {
             self.best_fitness = f;
@@ -106,7 +152,7 @@ impl Population {
     /// Starts a sample: candidate 0 is `start`, the others uniform over the box.
     fn seed_sample(&mut self, objective: &mut Objective<'_>, start: &[f64], start_fitness: f64) {
         self.generation = 0;
-        objective.to_unit(start, &mut self.best);
+        objective.joints_to_box(start, &mut self.best);
         self.best_fitness = start_fitness;
         let best = self.best.clone();
         self.candidate_mut(0).copy_from_slice(&best);
@@ -121,24 +167,24 @@ impl Population {
 }
 
 /// One population method: how a generation moves the candidates.
-pub trait Method {
+pub(crate) trait Generation {
     /// Called when a sample's population has just been seeded (and evaluated).
     fn start_sample(&mut self, population: &Population);
     /// One generation: move candidates and evaluate them through `population.evaluate`.
     fn generation(&mut self, population: &mut Population, objective: &mut Objective<'_>);
 }
 
-/// Runs any [`Method`] as a per-sample solver.
+/// Runs any [`Generation`] rule as a per-sample solver.
 #[derive(Debug)]
-pub struct PopulationSolver<M> {
+pub(crate) struct PopulationSolver<M> {
     method: M,
     params: PopulationParams,
     population: Population,
 }
 
-impl<M: Method> PopulationSolver<M> {
+impl<M: Generation> PopulationSolver<M> {
     /// A solver for `dof` joints, seeded with `seed`.
-    pub fn new(method: M, params: PopulationParams, dof: usize, seed: u64) -> Self {
+    pub(crate) fn new(method: M, params: PopulationParams, dof: usize, seed: u64) -> Self {
         Self {
             method,
             params,
@@ -147,7 +193,7 @@ impl<M: Method> PopulationSolver<M> {
     }
 }
 
-impl<M: Method> SampleSolver for PopulationSolver<M> {
+impl<M: Generation> SampleSolver for PopulationSolver<M> {
     fn round(
         &mut self,
         objective: &mut Objective<'_>,
@@ -166,7 +212,7 @@ impl<M: Method> SampleSolver for PopulationSolver<M> {
             pop.generation += 1;
         }
         if pop.best_fitness < start_fitness {
-            objective.from_unit(&pop.best, best);
+            objective.box_to_joints(&pop.best, best);
             pop.best_fitness
         } else {
             best.copy_from_slice(start);

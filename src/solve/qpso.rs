@@ -11,19 +11,74 @@
 //! of quantum-behaved particle swarm optimization", IEEE CIS (2004), for the mean best.
 
 use super::Objective;
-use super::population::{Method, Population};
+use super::population::{Generation, Population, PopulationParams, validate_size};
 use super::pso::PersonalBests;
+use crate::validation::{Documented, Limits, Problems, Range};
+use serde::{Deserialize, Serialize};
 
-/// QPSO parameters.
+/// Contraction–expansion coefficient when the request gives none.
+const DEFAULT_CONTRACTION: f64 = 0.75;
+/// Range of the contraction–expansion coefficient.
+const CONTRACTION: Range = Range::positive(2.0);
+
+/// QPSO parameters as a request gives them; absent ones take the defaults.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct QpsoRequest {
+    /// Candidates per generation; default 20.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub population: Option<u64>,
+    /// Generations per round; default 10. The population carries over between rounds at
+    /// a sample.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<u64>,
+    /// Contraction–expansion coefficient β; default 0.75.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contraction: Option<f64>,
+}
+
+impl QpsoRequest {
+    /// The validated parameters; pointers relative to the solver object.
+    pub(crate) fn validate(
+        &self,
+        p: &mut Problems,
+        limits: &Limits,
+    ) -> Option<(PopulationParams, QpsoParams)> {
+        let contraction = p.within(
+            "/contraction",
+            self.contraction.unwrap_or(DEFAULT_CONTRACTION),
+            CONTRACTION,
+        );
+        let size = validate_size(p, self.population, self.iterations, limits);
+        Some((
+            size?,
+            QpsoParams {
+                contraction: contraction?,
+            },
+        ))
+    }
+}
+
+/// The documented bounds of [`QpsoRequest`]'s own parameters.
+pub(crate) fn documented() -> [Documented; 1] {
+    [Documented::number(
+        "QpsoRequest",
+        "contraction",
+        CONTRACTION,
+    )]
+}
+
+/// Validated QPSO parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct QpsoParams {
+pub(crate) struct QpsoParams {
     /// Contraction–expansion coefficient β.
     pub contraction: f64,
 }
 
 /// Personal bests and the mean-best scratch.
 #[derive(Debug)]
-pub struct Qpso {
+pub(crate) struct Qpso {
     params: QpsoParams,
     personal: PersonalBests,
     mean_best: Vec<f64>,
@@ -31,7 +86,7 @@ pub struct Qpso {
 
 impl Qpso {
     /// A swarm of `size` particles of `dim` joints.
-    pub fn new(params: QpsoParams, size: usize, dim: usize) -> Self {
+    pub(crate) fn new(params: QpsoParams, size: usize, dim: usize) -> Self {
         Self {
             params,
             personal: PersonalBests::new(size, dim),
@@ -40,7 +95,7 @@ impl Qpso {
     }
 }
 
-impl Method for Qpso {
+impl Generation for Qpso {
     fn start_sample(&mut self, pop: &Population) {
         self.personal.reset(pop);
     }
@@ -71,5 +126,31 @@ impl Method for Qpso {
             pop.evaluate(i, objective);
             self.personal.update(pop, i);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solve::testing::{assert_rounds_converge_inside_the_box, settings};
+    use serde_json::json;
+
+    #[test]
+    fn rounds_converge_inside_the_box() {
+        assert_rounds_converge_inside_the_box(&settings(json!({"algorithm": "qpso"})));
+    }
+
+    #[test]
+    fn the_contraction_must_be_positive() {
+        let mut p = Problems::default();
+        let r = QpsoRequest {
+            contraction: Some(0.0),
+            ..QpsoRequest::default()
+        };
+        assert!(r.validate(&mut p, &Limits::default()).is_none());
+        assert_eq!(
+            p.finish().expect_err("error").errors[0].pointer,
+            "/contraction"
+        );
     }
 }

@@ -2,8 +2,24 @@
 //! timed polylines, and explicit per-sample targets. A validated [`Path`] is total: it
 //! answers a finite point for every sample of its task.
 
+use super::request::{CircleRequest, LineRequest, PathRequest, PolylineRequest, SamplesRequest};
+use super::timing::MAX_DURATION_S;
+use crate::validation::{Documented, Problems, Range};
 use nalgebra::Vector3;
 use std::f64::consts::TAU;
+
+/// Largest coordinate accepted anywhere in a path or workspace (m).
+pub const MAX_COORDINATE_M: f64 = 1_000.0;
+/// Range of every coordinate (m).
+pub(crate) const COORDINATE: Range = Range::closed(-MAX_COORDINATE_M, MAX_COORDINATE_M);
+/// Most vertices in a polyline path.
+const MAX_POLYLINE_POINTS: usize = 100_000;
+/// Range of a circle's diameter (m).
+const DIAMETER: Range = Range::positive(MAX_COORDINATE_M);
+/// Range of a circle's period (s).
+const PERIOD: Range = Range::positive(MAX_DURATION_S);
+/// Range of a polyline's times (s).
+const TIME: Range = Range::closed(0.0, MAX_DURATION_S);
 
 /// A validated path.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,6 +87,151 @@ impl Path {
             Path::Samples(points) => points[k.min(points.len() - 1)],
         }
     }
+}
+
+/// The validated path of a request over `duration` with `n` samples.
+pub(crate) fn validate_path(
+    p: &mut Problems,
+    req: &PathRequest,
+    duration: f64,
+    n: usize,
+) -> Option<Path> {
+    const M: f64 = MAX_COORDINATE_M;
+    match req {
+        PathRequest::Circle(CircleRequest {
+            center,
+            diameter,
+            a,
+            b,
+            period,
+        }) => {
+            let c = p.point("/path/center", *center, M);
+            let d = p.within("/path/diameter", *diameter, DIAMETER);
+            let av = p.point("/path/a", *a, M);
+            let bv = p.point("/path/b", *b, M);
+            let period = match period {
+                Some(v) => p.within("/path/period", *v, PERIOD),
+                None => Some(duration),
+            };
+            let (av, bv) = (vec3(av?), vec3(bv?));
+            let (na, nb) = (av.norm(), bv.norm());
+            if na < 1e-12 {
+                p.push("/path/a", "must not be the zero vector");
+            }
+            if nb < 1e-12 {
+                p.push("/path/b", "must not be the zero vector");
+            }
+            if na < 1e-12 || nb < 1e-12 {
+                return None;
+            }
+            let (ua, ub) = (av / na, bv / nb);
+            if ua.dot(&ub).abs() > 1e-9 {
+                p.push("/path/b", "must be perpendicular to /path/a");
+                return None;
+            }
+            Some(Path::Circle {
+                center: vec3(c?),
+                radius: d? / 2.0,
+                a: ua,
+                b: ub,
+                period: period?,
+            })
+        }
+        PathRequest::Line(LineRequest { from, to }) => {
+            let f = p.point("/path/from", *from, M);
+            let t = p.point("/path/to", *to, M);
+            Some(Path::Line {
+                from: vec3(f?),
+                to: vec3(t?),
+                duration,
+            })
+        }
+        PathRequest::Polyline(PolylineRequest { points, times }) => {
+            if points.is_empty() || points.len() > MAX_POLYLINE_POINTS {
+                p.push(
+                    "/path/points",
+                    format!(
+                        "must hold 1 to {MAX_POLYLINE_POINTS} points (got {})",
+                        points.len()
+                    ),
+                );
+            }
+            if times.len() != points.len() {
+                p.push(
+                    "/path/times",
+                    format!(
+                        "must hold one time per point ({}), got {}",
+                        points.len(),
+                        times.len()
+                    ),
+                );
+            }
+            let pts = validate_points(p, points);
+            let mut ok = !points.is_empty()
+                && points.len() <= MAX_POLYLINE_POINTS
+                && times.len() == points.len();
+            for (i, &t) in times.iter().enumerate() {
+                ok &= p.within(&format!("/path/times/{i}"), t, TIME).is_some();
+                if i > 0 && t.is_finite() && t <= times[i - 1] {
+                    p.push(
+                        format!("/path/times/{i}"),
+                        "must be greater than the previous time",
+                    );
+                    ok = false;
+                }
+            }
+            let pts = pts.filter(|_| ok)?;
+            Some(Path::Polyline {
+                points: pts,
+                times: times.clone(),
+            })
+        }
+        PathRequest::Samples(SamplesRequest { points }) => {
+            if points.len() != n {
+                p.push(
+                    "/path/points",
+                    format!("must hold one target per sample (duration/sample_interval + 1 = {n}), got {}", points.len()),
+                );
+                return None;
+            }
+            validate_points(p, points).map(Path::Samples)
+        }
+    }
+}
+
+/// Every point of `/path/points`, or `None` (with the bad ones recorded).
+fn validate_points(p: &mut Problems, points: &[[f64; 3]]) -> Option<Vec<Vector3<f64>>> {
+    let checked: Vec<_> = points
+        .iter()
+        .enumerate()
+        .map(|(i, pt)| p.point(&format!("/path/points/{i}"), *pt, MAX_COORDINATE_M))
+        .collect();
+    checked.into_iter().map(|v| v.map(vec3)).collect()
+}
+
+fn vec3(v: [f64; 3]) -> Vector3<f64> {
+    Vector3::from(v)
+}
+
+/// The documented bounds of the path kinds.
+pub(crate) fn documented() -> Vec<Documented> {
+    let mut out = vec![
+        Documented::number("CircleRequest", "diameter", DIAMETER),
+        Documented::number("CircleRequest", "period", PERIOD),
+        Documented::number("PolylineRequest", "times[]", TIME),
+    ];
+    for (schema, properties) in [
+        ("CircleRequest", &["center[]", "a[]", "b[]"][..]),
+        ("LineRequest", &["from[]", "to[]"]),
+        ("WorkspaceRequest", &["min[]", "max[]"]),
+    ] {
+        out.extend(
+            properties
+                .iter()
+                .map(|p| Documented::number(schema, p, COORDINATE)),
+        );
+    }
+    out
 }
 
 #[cfg(test)]

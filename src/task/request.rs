@@ -4,6 +4,8 @@
 //! is an error rather than a silently ignored default.
 
 use crate::robot::{RobotDescription, UrdfRobot};
+use crate::solve::SolverRequest;
+use crate::validation::{ValidationError, json_pointer};
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::fmt;
@@ -18,10 +20,8 @@ pub struct PlanRequest {
     /// The desired end-effector path.
     pub path: PathRequest,
     /// Total time T (s).
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1e6))]
     pub duration: f64,
     /// Sample interval Ts (s); the plan has `T/Ts + 1` samples.
-    #[cfg_attr(feature = "server", schema(minimum = 1e-4, maximum = 1e6))]
     pub sample_interval: f64,
     /// The velocity limit φ(t) of eq. 7.
     pub velocity_limit: VelocityLimitRequest,
@@ -33,7 +33,6 @@ pub struct PlanRequest {
     pub initial_joints: Option<Vec<f64>>,
     /// Start of the steady-state window for the summary (s), at most T; default a fifth of T.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0))]
     pub steady_state_from: Option<f64>,
     /// Which solver, its seed and parameters; defaults to BAS with the paper's settings.
     #[serde(default)]
@@ -109,7 +108,6 @@ pub struct CircleRequest {
     /// Centre p0 (m).
     pub center: [f64; 3],
     /// Diameter D (m).
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1000.0))]
     pub diameter: f64,
     /// First direction (any length; normalised).
     pub a: [f64; 3],
@@ -117,7 +115,6 @@ pub struct CircleRequest {
     pub b: [f64; 3],
     /// Time of one revolution (s); default the duration.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1e6))]
     pub period: Option<f64>,
 }
 
@@ -158,15 +155,12 @@ pub struct SamplesRequest {
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct VelocityLimitRequest {
     /// Mean limit H (rad/s).
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1e4))]
     pub h: f64,
     /// Amplitude W (rad/s); 0 for a constant limit.
     #[serde(default)]
-    #[cfg_attr(feature = "server", schema(minimum = -1e4, maximum = 1e4))]
     pub w: f64,
     /// Angular frequency ω (rad/s).
     #[serde(default)]
-    #[cfg_attr(feature = "server", schema(minimum = -1e4, maximum = 1e4))]
     pub omega: f64,
     /// Per-joint factor on φ(t); default 1 for every joint.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -184,151 +178,26 @@ pub struct WorkspaceRequest {
     pub max: [f64; 3],
 }
 
-/// Solver choice and parameters. Parameters that do not belong to the chosen algorithm
-/// are rejected by validation; absent ones take the documented defaults.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
-pub struct SolverRequest {
-    /// `bas` (default), `dls`, `ga`, `pso`, `firefly` or `qpso`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(
-        feature = "server",
-        schema(value_type = String, pattern = "^(bas|dls|ga|pso|firefly|qpso)$")
-    )]
-    pub algorithm: Option<String>,
-    /// Seed of the ChaCha8 generator; random (and echoed) when absent.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seed: Option<u64>,
-    /// Accept a sample whose error is at most this (m).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1.0))]
-    pub error_band: Option<f64>,
-    /// Start each sample from the constant-velocity prediction (default true); false is
-    /// the paper's plain Algorithm 1, which starts from the previous sample.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub predict: Option<bool>,
-    /// Most solver rounds per sample before the best is taken and the sample flagged.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 1, maximum = 10000))]
-    pub max_rounds: Option<u64>,
-    /// BAS: antenna length factor c1 (eq. 12).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1000.0))]
-    pub c1: Option<f64>,
-    /// BAS: step factor c2 (eq. 13).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1000.0))]
-    pub c2: Option<f64>,
-    /// BAS: explorations n per round.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 1, maximum = 10000))]
-    pub explorations: Option<u64>,
-    /// DLS: damping μ (m).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 10.0))]
-    pub damping: Option<f64>,
-    /// DLS: Gauss–Newton iterations per round; GA, PSO, firefly, QPSO: generations per round.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 1, maximum = 1000))]
-    pub iterations: Option<u64>,
-    /// GA, PSO, firefly, QPSO: candidates per generation.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 2, maximum = 1000))]
-    pub population: Option<u64>,
-    /// GA: probability that a child blends its parents.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1.0))]
-    pub crossover_rate: Option<f64>,
-    /// GA: probability that a gene mutates.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1.0))]
-    pub mutation_rate: Option<f64>,
-    /// GA: mutation standard deviation (box widths).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1.0))]
-    pub mutation_scale: Option<f64>,
-    /// GA: candidates carried unchanged into the next generation (less than `population`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0, maximum = 999))]
-    pub elite: Option<u64>,
-    /// PSO: inertia weight.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 2.0))]
-    pub inertia: Option<f64>,
-    /// PSO: pull towards the particle's best.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 4.0))]
-    pub cognitive: Option<f64>,
-    /// PSO: pull towards the swarm's best.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 4.0))]
-    pub social: Option<f64>,
-    /// PSO: largest velocity component (box widths per generation).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 1.0))]
-    pub max_velocity: Option<f64>,
-    /// Firefly: randomisation α (box widths).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1.0))]
-    pub alpha: Option<f64>,
-    /// Firefly: attractiveness β₀ at distance 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 2.0))]
-    pub beta0: Option<f64>,
-    /// Firefly: light absorption γ (per squared box width).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(minimum = 0.0, maximum = 1000.0))]
-    pub gamma: Option<f64>,
-    /// QPSO: contraction–expansion coefficient β.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "server", schema(exclusive_minimum = 0.0, maximum = 2.0))]
-    pub contraction: Option<f64>,
-}
-
-impl SolverRequest {
-    /// Every algorithm-specific parameter by name, and whether the request gives it.
-    pub fn specific_parameters(&self) -> [(&'static str, bool); 18] {
-        [
-            ("c1", self.c1.is_some()),
-            ("c2", self.c2.is_some()),
-            ("explorations", self.explorations.is_some()),
-            ("damping", self.damping.is_some()),
-            ("iterations", self.iterations.is_some()),
-            ("population", self.population.is_some()),
-            ("crossover_rate", self.crossover_rate.is_some()),
-            ("mutation_rate", self.mutation_rate.is_some()),
-            ("mutation_scale", self.mutation_scale.is_some()),
-            ("elite", self.elite.is_some()),
-            ("inertia", self.inertia.is_some()),
-            ("cognitive", self.cognitive.is_some()),
-            ("social", self.social.is_some()),
-            ("max_velocity", self.max_velocity.is_some()),
-            ("alpha", self.alpha.is_some()),
-            ("beta0", self.beta0.is_some()),
-            ("gamma", self.gamma.is_some()),
-            ("contraction", self.contraction.is_some()),
-        ]
-    }
-}
-
 impl PlanRequest {
     /// Parses JSON text, naming the field (as a JSON pointer) when the shape is wrong.
-    pub fn from_json(text: &str) -> Result<Self, crate::ValidationError> {
+    pub fn from_json(text: &str) -> Result<Self, ValidationError> {
         let value: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| crate::ValidationError::one("", format!("malformed JSON: {e}")))?;
+            .map_err(|e| ValidationError::one("", format!("malformed JSON: {e}")))?;
         Self::from_value(&value)
     }
 
     /// Builds a request from parsed JSON, naming the field when the shape is wrong.
-    pub fn from_value(value: &serde_json::Value) -> Result<Self, crate::ValidationError> {
+    pub fn from_value(value: &serde_json::Value) -> Result<Self, ValidationError> {
         typed(value, "").map_err(|e| {
-            // serde buffers the path (an internally tagged enum) and an inline robot before
-            // reading them, which loses the position inside; read the member again as its
-            // own variant to recover it.
+            // serde buffers the path (an internally tagged enum), an inline robot and the
+            // solver before reading them, which loses the position inside; read the member
+            // again as its own variant to recover it.
             let inner = match e.errors[0].pointer.as_str() {
                 "/path" => path_variant_error(&value["path"]),
                 "/robot" => robot_variant_error(&value["robot"]),
+                "/solver" => SolverRequest::from_object(&value["solver"])
+                    .err()
+                    .map(|e| e.prefixed("/solver")),
                 _ => None,
             };
             inner.unwrap_or(e)
@@ -340,7 +209,7 @@ impl PlanRequest {
 fn typed<T: serde::de::DeserializeOwned>(
     value: &serde_json::Value,
     prefix: &str,
-) -> Result<T, crate::ValidationError> {
+) -> Result<T, ValidationError> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let mut pointer = format!("{prefix}{}", json_pointer(e.path()));
         let message = e.inner().to_string();
@@ -352,12 +221,12 @@ fn typed<T: serde::de::DeserializeOwned>(
             pointer.push('/');
             pointer.push_str(field);
         }
-        crate::ValidationError::one(pointer, message)
+        ValidationError::one(pointer, message)
     })
 }
 
 /// The error inside a path object of a known `type`, with its exact pointer.
-fn path_variant_error(path: &serde_json::Value) -> Option<crate::ValidationError> {
+fn path_variant_error(path: &serde_json::Value) -> Option<ValidationError> {
     let mut body = path.as_object()?.clone();
     let kind = body.remove("type")?;
     let body = serde_json::Value::Object(body);
@@ -371,30 +240,13 @@ fn path_variant_error(path: &serde_json::Value) -> Option<crate::ValidationError
 }
 
 /// The error inside an inline robot object, with its exact pointer.
-fn robot_variant_error(robot: &serde_json::Value) -> Option<crate::ValidationError> {
+fn robot_variant_error(robot: &serde_json::Value) -> Option<ValidationError> {
     robot.as_object()?;
     if UrdfRobot::describes(robot) {
         typed::<UrdfRobot>(robot, "/robot").err()
     } else {
         typed::<RobotDescription>(robot, "/robot").err()
     }
-}
-
-/// Converts serde_path_to_error's path (`solver.c1`, `path.center[2]`) to a JSON pointer.
-pub(crate) fn json_pointer(path: &serde_path_to_error::Path) -> String {
-    use serde_path_to_error::Segment;
-    let mut out = String::new();
-    for seg in path.iter() {
-        match seg {
-            Segment::Seq { index } => out.push_str(&format!("/{index}")),
-            Segment::Map { key } | Segment::Enum { variant: key } => {
-                out.push('/');
-                out.push_str(&key.replace('~', "~0").replace('/', "~1"));
-            }
-            Segment::Unknown => {}
-        }
-    }
-    out
 }
 
 #[cfg(test)]

@@ -2,6 +2,19 @@
 //! and capped by the robot's own maximum speeds: the limit in force for joint `i` at time
 //! `t` is `min(φ(t)·scale_i, max_speed_i)`. Validation guarantees it is positive at all t.
 
+use super::request::VelocityLimitRequest;
+use crate::robot::Robot;
+use crate::validation::{Documented, Problems, Range};
+
+/// Largest velocity-limit parameter accepted (rad/s, or rad/s for ω).
+const MAX_RATE: f64 = 1e4;
+/// Range of H (rad/s).
+const H: Range = Range::positive(MAX_RATE);
+/// Range of W (rad/s) and ω (rad/s).
+const SIGNED_RATE: Range = Range::closed(-MAX_RATE, MAX_RATE);
+/// Range of a per-joint scale factor.
+const SCALE: Range = Range::positive(1e6);
+
 /// A validated velocity-limit profile for one robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VelocityProfile {
@@ -41,6 +54,61 @@ impl VelocityProfile {
             };
         }
     }
+}
+
+/// The validated velocity-limit profile for `robot`.
+pub(crate) fn validate_velocity(
+    p: &mut Problems,
+    v: &VelocityLimitRequest,
+    robot: &Robot,
+) -> Option<VelocityProfile> {
+    let h = p.within("/velocity_limit/h", v.h, H);
+    let w = p.within("/velocity_limit/w", v.w, SIGNED_RATE);
+    let omega = p.within("/velocity_limit/omega", v.omega, SIGNED_RATE);
+    let (h, w, omega) = (h?, w?, omega?);
+    // The smallest value φ(t) takes over all t.
+    let floor = if omega == 0.0 { h } else { h - w.abs() };
+    if floor <= 0.0 {
+        p.push(
+            "/velocity_limit/h",
+            format!(
+                "h - |w| must be > 0 so that the limit stays positive at all times (got {floor})"
+            ),
+        );
+    }
+    let dof = robot.dof();
+    let scale = match &v.scale {
+        Some(s) if s.len() != dof => {
+            p.push(
+                "/velocity_limit/scale",
+                format!("must hold one factor per joint ({dof}), got {}", s.len()),
+            );
+            None
+        }
+        Some(s) => {
+            let ok = s.iter().enumerate().all(|(i, &f)| {
+                p.within(&format!("/velocity_limit/scale/{i}"), f, SCALE)
+                    .is_some()
+            });
+            ok.then(|| s.clone())
+        }
+        None => Some(vec![1.0; dof]),
+    };
+    if floor <= 0.0 {
+        return None;
+    }
+    let caps = robot.joints().iter().map(|j| j.max_speed).collect();
+    Some(VelocityProfile::new(h, w, omega, scale?, caps))
+}
+
+/// The documented bounds of the velocity-limit profile.
+pub(crate) fn documented() -> [Documented; 4] {
+    [
+        Documented::number("VelocityLimitRequest", "h", H),
+        Documented::number("VelocityLimitRequest", "w", SIGNED_RATE),
+        Documented::number("VelocityLimitRequest", "omega", SIGNED_RATE),
+        Documented::number("VelocityLimitRequest", "scale[]", SCALE),
+    ]
 }
 
 #[cfg(test)]

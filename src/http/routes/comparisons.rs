@@ -19,7 +19,6 @@ pub struct ComparisonRequest {
     /// The plan request (its solver settings apply to its own algorithm only).
     request: PlanRequest,
     /// Runs, algorithms, budgets, bands and sweeps; absent fields take the defaults.
-    #[schema(inline)]
     options: Option<CompareOptions>,
 }
 
@@ -44,7 +43,7 @@ impl FromJsonValue for ComparisonRequest {
         let options = match obj.get("options") {
             None => None,
             Some(o) => Some(serde_path_to_error::deserialize(o).map_err(|e| {
-                let pointer = format!("/options{}", crate::task::json_pointer(e.path()));
+                let pointer = format!("/options{}", crate::validation::json_pointer(e.path()));
                 ValidationError::one(pointer, e.inner().to_string())
             })?),
         };
@@ -84,7 +83,8 @@ pub async fn create_comparison(
         .run(
             move |flag| match compare(&request, &library, &limits, &options, flag) {
                 Ok(report) => Ok(Ok(report)),
-                Err(CompareError::Invalid(e)) => Ok(Err(e.prefixed("/options"))),
+                Err(CompareError::Request(e)) => Ok(Err(e.prefixed("/request"))),
+                Err(CompareError::Options(e)) => Ok(Err(e.prefixed("/options"))),
                 Err(CompareError::Cancelled) => Err(SolveError::Cancelled),
             },
         )

@@ -2,7 +2,7 @@
 
 use crate::http::AppState;
 use crate::http::openapi::NotReady;
-use crate::http::problem::Problem;
+use crate::http::problem::{Problem, ProblemType, shutting_down};
 use axum::Json;
 use axum::extract::State;
 use axum::http::header;
@@ -33,20 +33,14 @@ pub async fn healthz(State(st): State<AppState>) -> Json<Status> {
     responses((status = 200, description = "Ready to accept a solve", body = Status), NotReady))]
 pub async fn readyz(State(st): State<AppState>) -> Result<Json<Status>, Problem> {
     if st.is_shutting_down() {
-        return Err(Problem::unavailable(
-            "shutting-down",
-            "Shutting down",
-            "the server is shutting down",
-            5,
-        ));
+        return Err(shutting_down());
     }
     if !st.pool.has_capacity() {
-        return Err(Problem::unavailable(
-            "busy",
-            "All solve workers are busy",
+        return Err(Problem::new(
+            ProblemType::Busy,
             format!("all {} solve workers are busy", st.config.workers),
-            1,
-        ));
+        )
+        .retry_after(1));
     }
     Ok(Json(status(&st, "ready")))
 }

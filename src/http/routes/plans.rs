@@ -3,10 +3,11 @@
 use crate::http::AppState;
 use crate::http::extract::Body;
 use crate::http::negotiate::Format;
-use crate::http::openapi::{ListErrors, PlanDoc, PlanErrors, ReadPlanErrors};
-use crate::http::problem::Problem;
+use crate::http::openapi::{ListErrors, PlanErrors, ReadPlanErrors};
+use crate::http::problem::{Problem, ProblemType};
+use crate::solve::Algorithm;
 use crate::task::PlanRequest;
-use crate::trajectory::Trajectory;
+use crate::trajectory::{PlanBody, Trajectory};
 use axum::Json;
 use axum::extract::{Path, State};
 use axum::http::{HeaderValue, StatusCode, header};
@@ -26,9 +27,9 @@ use std::sync::Arc;
     responses(
         (status = 201, description = "The plan, stored under `id` (see Location)",
             headers(("Location" = String, description = "/v1/plans/{id}")),
-            content((PlanDoc = "application/json"), (String = "text/csv"))),
+            content((PlanBody = "application/json"), (String = "text/csv"))),
         (status = 200, description = "The plan, too large for the store: not stored, no id",
-            content((PlanDoc = "application/json"), (String = "text/csv"))),
+            content((PlanBody = "application/json"), (String = "text/csv"))),
         PlanErrors
     ),
     security((), ("bearer" = []))
@@ -52,7 +53,7 @@ pub async fn create_plan(
             }
             let traj = Arc::new(traj);
             let id = store.insert(traj.clone());
-            (render(&traj, id.clone(), format), id)
+            (render(&traj, id.as_deref(), format), id)
         })
         .await
         ?;
@@ -74,7 +75,7 @@ pub struct PlanEntry {
     /// Robot id.
     robot: String,
     /// Algorithm.
-    algorithm: &'static str,
+    algorithm: Algorithm,
     /// Samples.
     samples: usize,
     /// Duration (s).
@@ -122,7 +123,7 @@ pub async fn list_plans(State(st): State<AppState>) -> Json<Vec<PlanEntry>> {
     params(("id" = String, Path, description = "Plan id from Location")),
     responses(
         (status = 200, description = "The plan",
-            content((PlanDoc = "application/json"), (String = "text/csv"))),
+            content((PlanBody = "application/json"), (String = "text/csv"))),
         ReadPlanErrors
     ),
     security((), ("bearer" = []))
@@ -133,31 +134,22 @@ pub async fn get_plan(
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
     let traj = st.store.get(&id).ok_or_else(|| {
-        Problem::not_found(format!(
+        Problem::new(ProblemType::NotFound, format!(
             "no stored plan has id '{id}'; plans are evicted oldest first past {} plans or {} bytes",
             st.store.bounds().max_plans,
             st.store.bounds().max_bytes
         ))
     })?;
     // Rendering a long plan takes a while; keep it off the runtime's threads.
-    tokio::task::spawn_blocking(move || render(&traj, Some(id), format))
+    tokio::task::spawn_blocking(move || render(&traj, Some(&id), format))
         .await
         .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
 }
 
-/// The response body: the trajectory with its id first.
-#[derive(Serialize)]
-struct Answer<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    id: Option<String>,
-    #[serde(flatten)]
-    plan: &'a Trajectory,
-}
-
 /// The plan as a response body in `format`. CPU work: callers run it off the runtime.
-fn render(traj: &Trajectory, id: Option<String>, format: Format) -> Result<Response, Problem> {
+fn render(traj: &Trajectory, id: Option<&str>, format: Format) -> Result<Response, Problem> {
     let bytes = match format {
-        Format::Json => serde_json::to_vec(&Answer { id, plan: traj }).map_err(|e| e.to_string()),
+        Format::Json => serde_json::to_vec(&traj.body(id)).map_err(|e| e.to_string()),
         Format::Csv => {
             let mut out = Vec::with_capacity(traj.len() * 24 * (traj.dof() + 5));
             traj.write_csv(&mut out)

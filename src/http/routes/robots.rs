@@ -2,7 +2,7 @@
 
 use crate::http::AppState;
 use crate::http::openapi::RobotErrors;
-use crate::http::problem::Problem;
+use crate::http::problem::{Problem, ProblemType};
 use crate::robot::RobotInfo;
 use axum::Json;
 use axum::extract::{Path, State};
@@ -35,10 +35,13 @@ pub async fn get_robot(
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
     let robot = st.library.get(&id).ok_or_else(|| {
-        Problem::not_found(format!(
-            "no built-in robot has id '{id}'; known: {}",
-            st.library.ids().join(", ")
-        ))
+        Problem::new(
+            ProblemType::NotFound,
+            format!(
+                "no built-in robot has id '{id}'; known: {}",
+                st.library.ids().join(", ")
+            ),
+        )
     })?;
     Ok(Json(robot.info()).into_response())
 }

@@ -6,13 +6,14 @@ use crate::http::extract::Body;
 use crate::http::negotiate::{best, not_acceptable};
 use crate::http::openapi::{CreateStreamErrors, StreamErrors, WebSocketErrors};
 use crate::http::pool::SolveError;
-use crate::http::problem::Problem;
+use crate::http::problem::{Problem, ProblemType};
 use crate::http::store::new_id;
-use crate::http::stream::driver::{AbortOnDrop, Control, Feed, Io, Source, Stream};
+use crate::http::stream::driver::{Control, Io, Open, Source, Stream};
 use crate::http::stream::event::{Encoding, Event, StreamHeader, Units};
 use crate::http::stream::sink::Sink;
-use crate::http::stream::{StreamOptions, parse_query};
-use crate::setpoints::{Cursor, Grid, GrowingSamples, Guard};
+use crate::http::stream::{StreamOptions, live, parse_query};
+use crate::robot::Unit;
+use crate::setpoints::{Cursor, Grid, Guard};
 use crate::task::PlanRequest;
 use crate::{Trajectory, ValidationError};
 use axum::extract::ws::{Message, WebSocketUpgrade, rejection::WebSocketUpgradeRejection};
@@ -22,7 +23,8 @@ use axum::response::{IntoResponse, Response};
 use futures_util::StreamExt as _;
 use serde::Deserialize;
 use std::sync::Arc;
-use tokio::sync::{OwnedSemaphorePermit, mpsc};
+use tokio::sync::mpsc;
+use tokio_stream::wrappers::ReceiverStream;
 
 /// Stream a stored plan (SSE or NDJSON).
 ///
@@ -104,49 +106,27 @@ pub async fn create_stream(
     }
     let task = st.task(request).await??;
     let grid = options.grid(task.sample_interval(), task.samples(), config)?;
-    let slot = take_slot(&st)?;
+    let open = take_slot(&st)?;
     let worker = st.pool.reserve()?;
     let id = new_id();
     let robot = task.robot().clone();
-    let (feed_tx, feed) = mpsc::unbounded_channel();
-    let done_tx = feed_tx.clone();
-    let store = st.store.clone();
-    let plan_id = id.clone();
-    let solve = tokio::spawn(async move {
-        let result = worker
-            .solve(
-                task,
-                move |joints, limit| {
-                    let _ = feed_tx.send(Feed::Sample([joints, limit].concat()));
-                },
-                move |traj| {
-                    store.insert_as(plan_id, Arc::new(traj));
-                },
-            )
-            .await;
-        let _ = done_tx.send(Feed::Done(result.map_err(|e| Problem::from(e).detail)));
-    });
+    let header = header(
+        &id,
+        robot.id(),
+        robot.joint_names(),
+        &robot.joint_units(),
+        &grid,
+        &options,
+        None,
+    );
     let stream = Stream {
         cursor: Cursor::new(grid, Guard::new(robot.joint_limits()), None),
-        source: Source::Live {
-            samples: GrowingSamples::new(grid.sample_interval(), robot.dof()),
-            feed,
-            finished: false,
-            _solve: AbortOnDrop(solve),
-        },
-        header: header(
-            &id,
-            robot.id(),
-            robot.joint_names(),
-            &robot.joint_units(),
-            &grid,
-            &options,
-            None,
-        ),
+        source: live::source(task, worker, st.store.clone(), id.clone()),
+        header,
         options,
         config: config.clone(),
         metrics: st.metrics.clone(),
-        slot,
+        open,
         pacer: st.pacer.clone(),
     };
     let mut resp = body_response(&st, stream, encoding, StatusCode::CREATED);
@@ -185,14 +165,8 @@ pub async fn stream_plan_ws(
     let options = parse_query(query.as_deref())?.validate(&st.config.streams, None)?;
     let traj = stored(&st, &id)?;
     let grid = options.grid(traj.sample_interval(), traj.len(), &st.config.streams)?;
-    let upgrade = upgrade.map_err(|r| {
-        Problem::new(
-            r.status(),
-            "websocket-required",
-            "WebSocket upgrade required",
-            r.body_text(),
-        )
-    })?;
+    let upgrade =
+        upgrade.map_err(|r| Problem::new(ProblemType::WebsocketRequired, r.body_text()))?;
     let window = Some(options.window);
     let stream = stored_stream(&st, id, traj, grid, options, window)?;
     let shutdown = st.shutdown.subscribe();
@@ -262,26 +236,32 @@ fn body_encoding(headers: &HeaderMap) -> Result<Encoding, Problem> {
 }
 
 fn stored(st: &AppState, id: &str) -> Result<Arc<Trajectory>, Problem> {
-    st.store
-        .get(id)
-        .ok_or_else(|| Problem::not_found(format!("no stored plan has id '{id}'")))
+    st.store.get(id).ok_or_else(|| {
+        Problem::new(
+            ProblemType::NotFound,
+            format!("no stored plan has id '{id}'"),
+        )
+    })
 }
 
 /// A place among the open streams, or 503 when all are taken.
-fn take_slot(st: &AppState) -> Result<OwnedSemaphorePermit, Problem> {
+fn take_slot(st: &AppState) -> Result<Open, Problem> {
     if st.is_shutting_down() {
         return Err(SolveError::Cancelled.into());
     }
-    st.streams.clone().try_acquire_owned().map_err(|_| {
-        Problem::unavailable(
-            "too-many-streams",
-            "Too many streams",
+    let slot = st.streams.clone().try_acquire_owned().map_err(|_| {
+        Problem::new(
+            ProblemType::TooManyStreams,
             format!(
                 "all {} stream slots are in use (--max-streams); retry shortly",
                 st.config.streams.max_streams
             ),
-            1,
         )
+        .retry_after(1)
+    })?;
+    Ok(Open {
+        _slot: slot,
+        _gauge: st.metrics.stream_open(),
     })
 }
 
@@ -289,7 +269,7 @@ fn header(
     plan_id: &str,
     robot: &str,
     joint_names: Vec<String>,
-    joint_units: &[&'static str],
+    joint_units: &[Unit],
     grid: &Grid,
     options: &StreamOptions,
     window: Option<u64>,
@@ -318,7 +298,7 @@ fn stored_stream(
     options: StreamOptions,
     window: Option<u64>,
 ) -> Result<Stream, Problem> {
-    let slot = take_slot(st)?;
+    let open = take_slot(st)?;
     let header = header(
         &id,
         traj.robot(),
@@ -339,7 +319,7 @@ fn stored_stream(
         options,
         config: st.config.streams.clone(),
         metrics: st.metrics.clone(),
-        slot,
+        open,
         pacer: st.pacer.clone(),
     })
 }
@@ -358,11 +338,9 @@ fn body_response(
         shutdown: st.shutdown.subscribe(),
     };
     tokio::spawn(stream.run(io));
-    let body = axum::body::Body::from_stream(futures_util::stream::unfold(rx, |mut rx| async {
-        rx.recv()
-            .await
-            .map(|bytes| (Ok::<_, std::convert::Infallible>(bytes), rx))
-    }));
+    let body = axum::body::Body::from_stream(
+        ReceiverStream::new(rx).map(Ok::<_, std::convert::Infallible>),
+    );
     let mut resp = (status, body).into_response();
     let h = resp.headers_mut();
     h.insert(

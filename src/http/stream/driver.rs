@@ -1,24 +1,23 @@
-//! The one loop behind every stream: wait until the next batch's samples exist, until
-//! its send time (realtime: the stream's start plus the batch's time from the first
-//! setpoint; each setpoint is due `lead` after it is sent), and
-//! until the gateway's window has room; then build the batch through the core cursor
-//! (whose last check stops any setpoint that breaks a limit) and hand it to the sink
-//! within the lag bound. Every other way out is an explicit `abort` with a reason:
+//! The one loop behind every stream: ask [`schedule::decide`](super::schedule::decide)
+//! what to do with the next batch, then do it: wait (for the plan, the gateway, a send
+//! time, a heartbeat or shutdown), or build the batch through the core cursor (whose last
+//! check stops any setpoint that breaks a limit) and hand it to the sink within its
+//! deadline. Every way out other than `end` is an explicit `abort` with a reason:
 //! shutdown, a failed check, a consumer too slow, a setpoint that would be late, a
 //! `stop`, or a plan that failed.
 
 use super::event::{AbortReason, Event, StreamHeader};
 use super::pacer::Pacer;
+use super::schedule::{Batch, Flow, Rules, Step, decide};
 use super::sink::{SendError, Sink};
-use super::{Pace, StreamConfig, StreamOptions};
+use super::{StreamConfig, StreamOptions};
 use crate::Trajectory;
-use crate::http::metrics::Metrics;
+use crate::http::metrics::{GaugeGuard, Metrics};
 use crate::setpoints::{Cursor, GrowingSamples, Samples};
 use std::sync::Arc;
-use std::time::Duration;
 use tokio::sync::{OwnedSemaphorePermit, mpsc, watch};
-use tokio::task::JoinHandle;
 use tokio::time::{Instant, sleep_until};
+use tokio_util::task::AbortOnDropHandle;
 
 /// What a plan-as-you-stream's solve sends to its stream.
 #[derive(Debug)]
@@ -44,15 +43,6 @@ pub enum Control {
     Invalid(String),
 }
 
-/// Aborts the solve task when the stream ends first (its worker is then freed).
-pub struct AbortOnDrop(pub JoinHandle<()>);
-
-impl Drop for AbortOnDrop {
-    fn drop(&mut self) {
-        self.0.abort();
-    }
-}
-
 /// Where the setpoints come from.
 pub enum Source {
     /// A stored plan, shared with the store: a stream holds no copy of it.
@@ -66,7 +56,7 @@ pub enum Source {
         /// Whether the plan is done and stored.
         finished: bool,
         /// The solve, stopped if the stream ends first.
-        _solve: AbortOnDrop,
+        _solve: AbortOnDropHandle<()>,
     },
 }
 
@@ -127,18 +117,6 @@ enum Stop {
     Gone,
 }
 
-/// Flow state of one connection.
-struct Flow {
-    held: bool,
-    acked: Option<u64>,
-    sent_last: Option<u64>,
-    /// Realtime pacing: (start instant, trajectory time it stands for).
-    anchor: Option<(Instant, f64)>,
-    /// When the next batch could first have gone.
-    pending_since: Option<Instant>,
-    next_beat: Instant,
-}
-
 /// What woke the loop.
 enum Wake {
     Shutdown,
@@ -147,6 +125,15 @@ enum Wake {
     Feed(Option<Feed>),
     Timer,
     Beat,
+}
+
+/// What a stream holds while it is open: its slot among the open streams and its place
+/// in the open-stream gauge, both given back when it ends.
+pub struct Open {
+    /// The slot (`--max-streams`).
+    pub _slot: OwnedSemaphorePermit,
+    /// The gauge.
+    pub _gauge: GaugeGuard,
 }
 
 /// One stream, ready to run.
@@ -163,28 +150,16 @@ pub struct Stream {
     pub config: StreamConfig,
     /// Counters.
     pub metrics: Arc<Metrics>,
-    /// This stream's place among the open streams; freed when it ends.
-    pub slot: OwnedSemaphorePermit,
+    /// Held until the stream ends.
+    pub open: Open,
     /// Precise wake-ups for send times.
     pub pacer: Pacer,
-}
-
-fn secs(s: f64) -> Duration {
-    Duration::try_from_secs_f64(s.max(0.0)).unwrap_or(Duration::MAX)
 }
 
 impl Stream {
     /// Runs the stream to its `end` or `abort`, then closes the transport.
     pub async fn run(mut self, io: Io) {
-        self.metrics.streams_open_add(1);
-        let mut flow = Flow {
-            held: false,
-            acked: None,
-            sent_last: None,
-            anchor: None,
-            pending_since: None,
-            next_beat: Instant::now() + self.config.heartbeat,
-        };
+        let mut flow = Flow::default();
         let Io {
             mut sink,
             mut controls,
@@ -208,8 +183,24 @@ impl Stream {
         };
         sink.finish(last.as_ref(), self.config.max_lag).await;
         self.metrics.stream_ended(how);
-        self.metrics.streams_open_add(-1);
-        drop(self.slot);
+        drop(self.open);
+    }
+
+    /// The next batch the cursor would build.
+    fn next_batch(&self) -> Batch {
+        let first = self.cursor.next_seq();
+        let last_seq = self.cursor.grid().last_seq();
+        let count = if first == last_seq {
+            1
+        } else {
+            self.options.batch.min(last_seq - first)
+        };
+        Batch {
+            first,
+            count,
+            t_first: self.cursor.grid().time(first),
+            ready: self.source.is_ready(&self.cursor, first + count - 1),
+        }
     }
 
     async fn drive(
@@ -220,13 +211,16 @@ impl Stream {
         shutdown: &mut watch::Receiver<bool>,
     ) -> Result<(), Stop> {
         let lag = self.config.max_lag;
-        let first_of_connection = self.cursor.next_seq();
-        // A stored plan's stream starts with its header; a live one with its first batch.
-        let first_last =
-            (first_of_connection + self.options.batch - 1).min(self.cursor.grid().last_seq());
-        if self.source.is_ready(&self.cursor, first_last) {
-            let t0 = self.cursor.grid().time(first_of_connection);
-            flow.anchor = Some((Instant::now(), t0));
+        let rules = Rules {
+            options: self.options,
+            max_lag: lag,
+            first_of_connection: self.cursor.next_seq(),
+        };
+        // A stored plan's stream starts its clock with its header; a live one with its
+        // first batch.
+        let first = self.next_batch();
+        if first.ready {
+            flow.anchor = Some((Instant::now(), first.t_first));
         }
         send(
             sink,
@@ -234,82 +228,27 @@ impl Stream {
             Instant::now() + lag,
         )
         .await?;
-        loop {
-            if self.cursor.is_done() {
-                return Ok(());
-            }
-            let first = self.cursor.next_seq();
-            let last_seq = self.cursor.grid().last_seq();
-            let count = if first == last_seq {
-                1
-            } else {
-                self.options.batch.min(last_seq - first)
-            };
-            let last = first + count - 1;
-            let ready = self.source.is_ready(&self.cursor, last);
+        let mut next_beat = Instant::now() + self.config.heartbeat;
+        while !self.cursor.is_done() {
+            let batch = self.next_batch();
             let now = Instant::now();
-            let t_first = self.cursor.grid().time(first);
-            if ready && flow.anchor.is_none() {
-                flow.anchor = Some((now, t_first));
-            }
-            // Realtime: the batch goes out at the stream's start plus its time from the
-            // first setpoint, and is due `lead` later.
-            let scheduled = match (self.options.pace, flow.anchor) {
-                (Pace::Realtime, Some((start, t0))) => Some(start + secs(t_first - t0)),
-                _ => None,
-            };
-            let due = scheduled.map(|s| s + self.options.lead);
-            let overdue = |what: &str| {
-                let late_ms = due.map_or(0.0, |d| (now - d).as_secs_f64() * 1e3);
-                Stop::Abort(
-                    AbortReason::Late,
-                    format!("setpoint {first} is {late_ms:.1} ms past its due time: {what}"),
-                )
-            };
-            let mut wake_at = None;
-            if !ready {
-                if due.is_some_and(|d| now > d) {
-                    return Err(overdue("the plan is behind real time"));
+            let wake_at = match decide(flow, batch, &rules, now) {
+                Step::Send { deadline } => {
+                    self.send_batch(sink, flow, batch.count, deadline).await?;
+                    next_beat = Instant::now() + self.config.heartbeat;
+                    continue;
                 }
-                wake_at = due;
-            } else if !flow.held {
-                let send_at = scheduled.unwrap_or(now);
-                if now < send_at {
-                    wake_at = Some(send_at);
-                } else {
-                    let since = *flow.pending_since.get_or_insert(now);
-                    // The consumer must take the batch within the lag bound and, when
-                    // paced, before it is due.
-                    let deadline = due.map_or(since + lag, |d| d.min(since + lag));
-                    let base = flow.acked.map_or(first_of_connection, |a| a + 1);
-                    if last + 1 - base.min(last + 1) > self.options.window {
-                        if now >= deadline {
-                            return Err(Stop::Abort(
-                                AbortReason::TooSlow,
-                                format!(
-                                    "the window of {} setpoints stayed full past setpoint {first}'s deadline",
-                                    self.options.window
-                                ),
-                            ));
-                        }
-                        wake_at = Some(deadline);
-                    } else {
-                        if due.is_some_and(|d| now > d) {
-                            return Err(overdue("the server fell behind"));
-                        }
-                        self.send_batch(sink, flow, count, deadline).await?;
-                        continue;
-                    }
-                }
-            }
+                Step::Abort(reason, detail) => return Err(Stop::Abort(reason, detail)),
+                Step::Wait { until } => until,
+            };
             let wake = tokio::select! {
                 biased;
                 _ = shutdown.wait_for(|&s| s) => Wake::Shutdown,
                 () = sink.closed() => Wake::Gone,
                 c = recv_control(controls) => Wake::Control(c),
-                f = self.source.recv(), if !ready => Wake::Feed(f),
+                f = self.source.recv(), if !batch.ready => Wake::Feed(f),
                 () = self.pacer.sleep_until(wake_at.unwrap_or(now).into_std()), if wake_at.is_some() => Wake::Timer,
-                () = sleep_until(flow.next_beat) => Wake::Beat,
+                () = sleep_until(next_beat) => Wake::Beat,
             };
             match wake {
                 Wake::Shutdown => {
@@ -323,11 +262,12 @@ impl Stream {
                 Wake::Feed(f) => self.feed(f)?,
                 Wake::Timer => {}
                 Wake::Beat => {
-                    flow.next_beat = Instant::now() + self.config.heartbeat;
+                    next_beat = Instant::now() + self.config.heartbeat;
                     send(sink, &Event::Heartbeat, Instant::now() + lag).await?;
                 }
             }
         }
+        Ok(())
     }
 
     /// Builds the next `count` setpoints (each checked) and sends them as one event.
@@ -359,7 +299,6 @@ impl Stream {
         self.metrics.setpoints_sent(count);
         flow.sent_last = Some(seq);
         flow.pending_since = None;
-        flow.next_beat = Instant::now() + self.config.heartbeat;
         Ok(())
     }
 
@@ -456,11 +395,15 @@ async fn recv_control(controls: &mut Option<mpsc::Receiver<Control>>) -> Option<
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::http::stream::Pace;
     use crate::http::stream::event::{Encoding, Units};
+    use crate::robot::{JointRange, Unit};
     use crate::setpoints::{Grid, Guard};
+    use crate::solve::Algorithm;
     use crate::trajectory::Header;
     use nalgebra::Vector3;
     use serde_json::Value;
+    use std::time::Duration;
     use tokio::sync::Semaphore;
 
     /// One joint at 0.5 rad/s (limit 1 rad/s), Ts = 0.1 s, 11 samples; from sample
@@ -470,11 +413,11 @@ mod tests {
             Header {
                 robot: "test".into(),
                 joint_names: vec!["J1".into()],
-                joint_units: vec!["rad"],
-                algorithm: "bas",
+                joint_units: vec![Unit::Rad],
+                algorithm: Algorithm::Bas,
                 seed: 0,
                 sample_interval: 0.1,
-                joint_limits: vec![[-5.0, 5.0]],
+                joint_limits: vec![RANGE],
             },
             11,
         );
@@ -496,15 +439,21 @@ mod tests {
         }
     }
 
+    const RANGE: JointRange = JointRange {
+        min: -5.0,
+        max: 5.0,
+    };
+
     fn stream(source: Source, grid: Grid, options: StreamOptions) -> Stream {
+        let metrics = Arc::new(Metrics::new().expect("metrics"));
         Stream {
-            cursor: Cursor::new(grid, Guard::new(vec![[-5.0, 5.0]]), None),
+            cursor: Cursor::new(grid, Guard::new(vec![RANGE]), None),
             source,
             header: StreamHeader {
                 plan_id: "p".into(),
                 robot: "test".into(),
                 joint_names: vec!["J1".into()],
-                units: Units::of_joints(&["rad"]),
+                units: Units::of_joints(&[Unit::Rad]),
                 interval: grid.interval(),
                 sample_interval: 0.1,
                 setpoints: grid.len(),
@@ -516,10 +465,13 @@ mod tests {
             },
             options,
             config: StreamConfig::default(),
-            metrics: Arc::new(Metrics::default()),
-            slot: Arc::new(Semaphore::new(1))
-                .try_acquire_owned()
-                .expect("slot"),
+            open: Open {
+                _slot: Arc::new(Semaphore::new(1))
+                    .try_acquire_owned()
+                    .expect("slot"),
+                _gauge: metrics.stream_open(),
+            },
+            metrics,
             pacer: Pacer::start().expect("pacer"),
         }
     }
@@ -573,12 +525,12 @@ mod tests {
         let (feed_tx, feed) = mpsc::unbounded_channel();
         // Sample 0 only; the solve then never delivers another one.
         feed_tx.send(Feed::Sample(vec![0.0, 1.0])).expect("feed");
-        let idle = tokio::spawn(std::future::pending::<()>());
+        let idle = AbortOnDropHandle::new(tokio::spawn(std::future::pending::<()>()));
         let source = Source::Live {
             samples: GrowingSamples::new(0.1, 1),
             feed,
             finished: false,
-            _solve: AbortOnDrop(idle),
+            _solve: idle,
         };
         let grid = Grid::new(0.1, 11, 0.1);
         let evs = events(stream(source, grid, options(Pace::Realtime, 20))).await;

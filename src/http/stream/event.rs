@@ -3,6 +3,8 @@
 //! object), an NDJSON line (the object), or a WebSocket text message (the object).
 
 use super::Pace;
+use crate::names::variant_name;
+use crate::robot::Unit;
 use crate::setpoints::Setpoint;
 use axum::body::Bytes;
 use serde::Serialize;
@@ -29,41 +31,35 @@ pub enum AbortReason {
 impl AbortReason {
     /// The reason as in the JSON and the metrics.
     pub fn as_str(self) -> &'static str {
-        match self {
-            AbortReason::Shutdown => "shutdown",
-            AbortReason::Limit => "limit",
-            AbortReason::TooSlow => "too_slow",
-            AbortReason::Late => "late",
-            AbortReason::Stopped => "stopped",
-            AbortReason::PlanFailed => "plan_failed",
-        }
+        variant_name(&self)
     }
 }
 
 /// Units of the numbers in setpoints.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct Units {
-    /// Unit of `t`.
+    /// Unit of `t`: `s`.
     pub t: &'static str,
     /// Unit of `joints`: `rad`, `m` (every joint prismatic), or `per_joint` when a robot
     /// mixes revolute and prismatic joints.
-    pub joints: &'static str,
+    pub joints: String,
     /// Unit of `velocities`: `rad/s`, `m/s` or `per_joint`.
-    pub velocities: &'static str,
-    /// Unit of each joint's position, base first (`rad` or `m`; velocities per second).
-    pub per_joint: Vec<&'static str>,
+    pub velocities: String,
+    /// Unit of each joint's position, base first (velocities are per second).
+    pub per_joint: Vec<Unit>,
 }
+
+/// What `joints` says of a robot that mixes units.
+const PER_JOINT: &str = "per_joint";
 
 impl Units {
     /// The units of a robot whose joints' positions are in `per_joint`.
-    pub fn of_joints(per_joint: &[&'static str]) -> Self {
-        let all = |u: &str| per_joint.iter().all(|&p| p == u);
-        let (joints, velocities) = if all("m") {
-            ("m", "m/s")
-        } else if all("rad") {
-            ("rad", "rad/s")
-        } else {
-            ("per_joint", "per_joint")
+    pub fn of_joints(per_joint: &[Unit]) -> Self {
+        let (joints, velocities) = match per_joint.first() {
+            Some(&u) if per_joint.iter().all(|&p| p == u) => {
+                (u.symbol().to_owned(), format!("{u}/s"))
+            }
+            _ => (PER_JOINT.to_owned(), PER_JOINT.to_owned()),
         };
         Self {
             t: "s",
@@ -115,7 +111,6 @@ pub enum Event {
         /// The last sequence number in the batch.
         seq: u64,
         /// The setpoints.
-        #[schema(value_type = Vec<SetpointDoc>)]
         setpoints: Vec<Setpoint>,
     },
     /// The final setpoint: the last position, at rest (zero velocity). Nothing follows.
@@ -123,7 +118,6 @@ pub enum Event {
         /// Its sequence number.
         seq: u64,
         /// The setpoint.
-        #[schema(value_type = SetpointDoc)]
         setpoint: Setpoint,
     },
     /// The stream stops here; hold the robot. Nothing follows.
@@ -152,20 +146,6 @@ pub enum Event {
         /// What was wrong with it.
         detail: String,
     },
-}
-
-/// A setpoint as documented (the core type carries no schema).
-#[derive(ToSchema)]
-#[allow(dead_code)]
-pub struct SetpointDoc {
-    /// Sequence number, from 0, without gaps.
-    seq: u64,
-    /// Time from the start of the trajectory (s).
-    t: f64,
-    /// Joint positions (rad).
-    joints: Vec<f64>,
-    /// Mean joint velocities over the step from the previous setpoint (rad/s).
-    velocities: Vec<f64>,
 }
 
 /// How events are written on a response body.

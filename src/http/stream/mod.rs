@@ -9,11 +9,13 @@
 
 pub(crate) mod driver;
 pub(crate) mod event;
+pub(crate) mod live;
 pub(crate) mod pacer;
+pub(crate) mod schedule;
 pub(crate) mod sink;
 
 use crate::setpoints::Grid;
-use crate::validation::Problems;
+use crate::validation::{Count, Problems};
 use crate::{FieldError, ValidationError};
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
@@ -51,6 +53,9 @@ impl Default for StreamConfig {
         }
     }
 }
+
+/// Setpoints per event.
+const BATCH: Count = Count::new(1, 1000);
 
 /// How setpoints are paced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -131,14 +136,18 @@ impl StreamQuery {
             .and_then(|v| p.number("/query/interval", v, 0.001, 10.0));
         let batch = self
             .batch
-            .map_or(Some(1), |b| p.count("/query/batch", b, 1, 1000));
+            .map_or(Some(1), |b| p.count("/query/batch", b, BATCH));
         let lead = self
             .lead
             .map_or(Some(config.default_lead.as_secs_f64()), |v| {
                 p.number("/query/lead", v, 0.001, 60.0)
             });
         let window = self.window.map_or(Some(config.max_window), |w| {
-            p.count("/query/window", w, batch.unwrap_or(1), config.max_window)
+            p.count(
+                "/query/window",
+                w,
+                Count::new(batch.unwrap_or(1), config.max_window),
+            )
         });
         let after = match last_event_id {
             Some(h) => match h.trim().parse::<u64>() {

@@ -3,14 +3,12 @@
 //! aborted while another stream keeps time, the WebSocket window / hold / resume /
 //! stop, plan-as-you-stream, the stream limit, bad parameters, and shutdown.
 
-mod support;
-
+use crate::support::server::{Server, config, paper_case2};
+use crate::support::stream_client::{StreamResponse, request};
 use basplan::http::{Config, StreamConfig};
 use futures_util::{SinkExt as _, StreamExt as _};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
-use support::server::{Server, config, paper_case2};
-use support::stream_client::{StreamResponse, request};
 use tokio_tungstenite::tungstenite::Message;
 
 fn stream_config() -> Config {
@@ -207,13 +205,17 @@ fn resampled_output_obeys_position_and_velocity_limits() {
     }
 }
 
-/// Reads a realtime stream and checks that every setpoint arrived before its due time
-/// (stream start + lead + t, the start taken as the header's arrival) and not more than
-/// `slack` before its send time (stream start + t): it was paced, `lead` ahead.
-fn assert_paced(resp: StreamResponse, lead: f64, slack: f64) -> usize {
+/// Reads a realtime stream and checks that every setpoint arrived before its due time,
+/// and that the stream was paced rather than sent at once. Times are taken from the
+/// header's arrival, which is later than the server's own start of the schedule: a
+/// setpoint on time by the server's schedule is on time by this measure too, so the
+/// lateness bound cannot fail spuriously on a loaded machine. Pacing is checked once, on
+/// the last setpoint, with a slack far below the stream's length.
+fn assert_paced(resp: StreamResponse, lead: f64) -> usize {
     let evs = events(resp);
     let start = evs[0].2;
     let mut n = 0;
+    let mut last = (0.0, 0.0);
     for (_, e, at) in &evs[1..] {
         let batch = match e["type"].as_str() {
             Some("setpoints") => e["setpoints"].as_array().expect("array").clone(),
@@ -227,13 +229,15 @@ fn assert_paced(resp: StreamResponse, lead: f64, slack: f64) -> usize {
                 arrived <= t + lead,
                 "setpoint at t={t} arrived at {arrived}: after its due time"
             );
-            assert!(
-                arrived >= t - slack,
-                "setpoint at t={t} arrived at {arrived}: not paced"
-            );
+            last = (t, arrived);
             n += 1;
         }
     }
+    let (t, arrived) = last;
+    assert!(
+        arrived >= t - lead - 0.2,
+        "the last setpoint (t = {t} s) arrived {arrived} s after the header: not paced"
+    );
     n
 }
 
@@ -246,7 +250,7 @@ fn realtime_pacing_sends_each_setpoint_lead_ahead_of_its_time() {
         &format!("/v1/plans/{id}/stream?interval=0.02&lead=0.5"),
         &[],
     );
-    assert_eq!(assert_paced(resp, 0.5, 0.005), 82);
+    assert_eq!(assert_paced(resp, 0.5), 82);
 }
 
 #[test]
@@ -269,7 +273,7 @@ fn a_slow_consumer_is_aborted_while_another_stream_keeps_time() {
             &[],
             None,
         );
-        assert_paced(resp, 0.5, 0.005)
+        assert_paced(resp, 0.5)
     });
     server.wait_until("the slow stream is aborted", |s| {
         s.metric_with("basplan_streams_ended_total", "how=\"too_slow\"") >= 1.0

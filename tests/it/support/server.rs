@@ -1,6 +1,4 @@
 //! A basplan server on 127.0.0.1 (free port) in this test process, stopped on drop.
-// Each test crate uses a different part of these helpers.
-#![allow(dead_code)]
 
 use basplan::RobotLibrary;
 use basplan::http::{self, Config};

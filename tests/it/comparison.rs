@@ -1,62 +1,14 @@
 //! The paper's comparison: GA, PSO, firefly and QPSO as per-sample solvers, and the
 //! `compare` experiments built on them.
 
-mod common;
-
-use basplan::compare::{CompareOptions, Sweep, compare};
-use basplan::solve::Objective;
+use crate::support::requests::{checked_run, example, library, run, with_solver, without_timing};
+use basplan::compare::{CompareOptions, Experiment, Sweep, SweepParameter, compare};
+use basplan::solve::Algorithm;
 use basplan::{Limits, PlanRequest};
-use common::{assert_within_limits, example, library, run, task, with_solver};
 use serde_json::{Value, json};
 use std::sync::atomic::AtomicBool;
 
 const POPULATION_METHODS: [&str; 4] = ["ga", "pso", "firefly", "qpso"];
-
-/// From a start far from the target, rounds lower the error a lot, and every round's
-/// answer lies inside the box and is never worse than its start.
-#[test]
-fn each_solver_lowers_a_single_samples_error_inside_its_box() {
-    let lib = library();
-    let robot = lib.get("kuka-iiwa7-r800").expect("robot");
-    let chain = robot.chain();
-    let home = robot.home().to_vec();
-    // A target the arm reaches by moving every joint 0.2 rad.
-    let goal: Vec<f64> = home.iter().map(|q| q + 0.2).collect();
-    let target = chain.position(&goal);
-    let lower: Vec<f64> = home.iter().map(|q| q - 0.3).collect();
-    let upper: Vec<f64> = home.iter().map(|q| q + 0.3).collect();
-    for algorithm in ["bas", "dls", "ga", "pso", "firefly", "qpso"] {
-        let t = task(&with_solver(
-            &example("paper-case2-iiwa7.json"),
-            json!({ "algorithm": algorithm, "seed": 7 }),
-        ));
-        let mut solver = t.solver().build(7, 7);
-        let mut objective = Objective::new(chain, target, &lower, &upper, None);
-        let mut current = home.clone();
-        let start_fitness = objective.fitness(&current);
-        let mut fitness = start_fitness;
-        let mut best = vec![0.0; 7];
-        for attempt in 0..30 {
-            let f = solver.round(&mut objective, &current, fitness, &mut best, attempt);
-            assert!(f <= fitness, "{algorithm}: a round made things worse");
-            for (i, q) in best.iter().enumerate() {
-                assert!(
-                    (lower[i]..=upper[i]).contains(q),
-                    "{algorithm}: joint {i} = {q} left its box"
-                );
-            }
-            assert_eq!(f, objective.fitness(&best), "{algorithm}: fitness mismatch");
-            current.copy_from_slice(&best);
-            fitness = f;
-        }
-        assert!(
-            fitness < start_fitness * 1e-4,
-            "{algorithm}: error only fell from {} to {} m",
-            start_fitness.sqrt(),
-            fitness.sqrt()
-        );
-    }
-}
 
 /// Whole plans with every population method: within every limit (independent checker),
 /// inside a 1e-3 m band, and identical for the same seed.
@@ -68,19 +20,19 @@ fn population_methods_plan_within_limits_and_reproducibly() {
                 &example(case),
                 json!({ "algorithm": algorithm, "seed": 3, "error_band": 1e-3 }),
             );
-            let a = run(&req);
-            assert!(assert_within_limits(&req, &a) > 0);
-            assert_eq!(a.summary().velocity_violations, 0);
+            let (a, checked) = checked_run(&req);
             assert_eq!(a.summary().flagged_samples, 0, "{case} {algorithm}");
-            assert!(a.summary().max_error <= 1e-3 + 1e-12, "{case} {algorithm}");
-            let b = run(&req);
-            let (mut ja, mut jb) = (
-                serde_json::to_value(&a).expect("json"),
-                serde_json::to_value(&b).expect("json"),
+            // The request's band, 1e-3 m, at every sample (the oracle's own errors).
+            assert!(
+                checked.max_error <= 1e-3 + 1e-12,
+                "{case} {algorithm}: {checked:?}"
             );
-            ja["summary"]["solve_ms"] = json!(0);
-            jb["summary"]["solve_ms"] = json!(0);
-            assert_eq!(ja, jb, "{case} {algorithm}: same seed, different plan");
+            let b = run(&req);
+            assert_eq!(
+                without_timing(&a),
+                without_timing(&b),
+                "{case} {algorithm}: same seed, different plan"
+            );
             let c = run(&with_solver(
                 &example(case),
                 json!({ "algorithm": algorithm, "seed": 4, "error_band": 1e-3 }),
@@ -129,7 +81,7 @@ fn population_parameters_are_validated_per_algorithm() {
         (
             json!({ "algorithm": "qpso", "contraction": 0.0 }),
             "/solver/contraction",
-            "within",
+            "must be > 0",
         ),
         (
             json!({ "algorithm": "firefly", "population": 1 }),
@@ -139,7 +91,7 @@ fn population_parameters_are_validated_per_algorithm() {
         (
             json!({ "algorithm": "pso", "max_velocity": 2.0 }),
             "/solver/max_velocity",
-            "within",
+            "<= 1",
         ),
         (
             json!({ "algorithm": "annealing" }),
@@ -171,12 +123,12 @@ fn the_report_is_computed_from_the_runs_it_lists() {
     let options = CompareOptions {
         runs: 3,
         first_seed: 11,
-        algorithms: vec!["bas".into(), "pso".into(), "dls".into()],
+        algorithms: vec![Algorithm::Bas, Algorithm::Pso, Algorithm::Dls],
         evaluations_per_sample: Some(100),
         microseconds_per_sample: None,
         bands: vec![1e-3],
         sweeps: vec![Sweep {
-            parameter: "explorations".into(),
+            parameter: SweepParameter::Explorations,
             values: vec![1.0, 5.0],
         }],
     };
@@ -199,7 +151,7 @@ fn the_report_is_computed_from_the_runs_it_lists() {
     let pso: Vec<_> = report
         .runs
         .iter()
-        .filter(|r| r.experiment == "precision" && r.algorithm == "pso")
+        .filter(|r| r.experiment == Experiment::Precision && r.algorithm == Algorithm::Pso)
         .collect();
     assert_eq!(
         pso.iter().map(|r| r.seed).collect::<Vec<_>>(),
@@ -210,7 +162,7 @@ fn the_report_is_computed_from_the_runs_it_lists() {
     let row = report
         .rows
         .iter()
-        .find(|r| r.experiment == "precision" && r.algorithm == "pso")
+        .find(|r| r.experiment == Experiment::Precision && r.algorithm == Algorithm::Pso)
         .expect("pso row");
     assert!((row.solve_ms.mean - mean_ms).abs() <= 1e-12 * mean_ms.max(1.0));
     assert!((row.steady_xyz[0].mean - mean_x).abs() <= 1e-15);
@@ -230,7 +182,7 @@ fn the_report_is_computed_from_the_runs_it_lists() {
     for r in report
         .runs
         .iter()
-        .filter(|r| r.experiment == "budget-evaluations" && r.algorithm != "dls")
+        .filter(|r| r.experiment == Experiment::BudgetEvaluations && r.algorithm != Algorithm::Dls)
     {
         let budget = 100 * 150;
         assert!(
@@ -238,8 +190,25 @@ fn the_report_is_computed_from_the_runs_it_lists() {
             "{r:?}"
         );
     }
-    let md = report.markdown();
-    for needle in ["Table 1", "Table 2", "Figs. 4–6", "| pso | 0.001 |"] {
-        assert!(md.contains(needle), "{needle} missing from\n{md}");
+    // A sweep value that is not a valid BAS parameter is refused before any run: with
+    // the cancellation flag already raised, the first run would answer `Cancelled`.
+    let bad = CompareOptions {
+        sweeps: vec![Sweep {
+            parameter: SweepParameter::C1,
+            values: vec![1.0, -1.0],
+        }],
+        ..options
+    };
+    match compare(
+        &req,
+        &library(),
+        &Limits::default(),
+        &bad,
+        &AtomicBool::new(true),
+    ) {
+        Err(basplan::compare::CompareError::Options(e)) => {
+            assert_eq!(e.errors[0].pointer, "/sweeps/0/values/1")
+        }
+        other => panic!("{:?}", other.map(|r| r.rows.len())),
     }
 }

@@ -1,13 +1,11 @@
 //! The OpenAPI document: committed copy is fresh, it describes what the server really
 //! answers, and its numeric ranges are the ones validation enforces.
 
-mod support;
-
+use crate::support::server::{Server, config, paper_case2};
 use basplan::{Limits, PlanRequest, RobotLibrary};
 use serde_json::Value;
-use support::server::{Server, config, paper_case2};
 
-const COMMITTED: &str = include_str!("../openapi/openapi.json");
+const COMMITTED: &str = include_str!("../../openapi/openapi.json");
 
 fn generated() -> Value {
     serde_json::from_str(&basplan::http::openapi_json()).expect("document is JSON")
@@ -68,13 +66,8 @@ fn trajectory_schema_matches_a_real_response() {
         .expect("JSON");
     let doc = generated();
     let schemas = &doc["components"]["schemas"];
-    check_object(schemas, &schemas["PlanDoc"], &body, "plan");
-    check_object(
-        schemas,
-        &schemas["SampleDoc"],
-        &body["samples"][0],
-        "sample",
-    );
+    check_object(schemas, &schemas["Plan"], &body, "plan");
+    check_object(schemas, &schemas["Sample"], &body["samples"][0], "sample");
     check_object(schemas, &schemas["Summary"], &body["summary"], "summary");
 }
 
@@ -109,13 +102,21 @@ fn documented_ranges_are_the_enforced_ones() {
     let schemas = &doc["components"]["schemas"];
     let library = RobotLibrary::built_in().expect("library");
     let mut checked = 0;
-    for (schema, prefix) in [
-        ("PlanRequest", ""),
-        ("SolverRequest", "/solver"),
-        ("VelocityLimitRequest", "/velocity_limit"),
-        ("CircleRequest", "/path"),
-    ] {
-        for (field, p) in schemas[schema]["properties"].as_object().expect("props") {
+    let mut owners = vec![
+        ("PlanRequest".to_owned(), "", None),
+        ("VelocityLimitRequest".to_owned(), "/velocity_limit", None),
+        ("CircleRequest".to_owned(), "/path", None),
+    ];
+    for a in basplan::solve::Algorithm::ALL {
+        let name = a.name();
+        let branch = format!("{}{}Solver", name[..1].to_uppercase(), &name[1..]);
+        owners.push((branch, "/solver", Some(name)));
+    }
+    for (schema, prefix, algorithm) in &owners {
+        for (field, p) in schemas[schema.as_str()]["properties"]
+            .as_object()
+            .expect("props")
+        {
             let pointer = format!("{prefix}/{field}");
             let integer = p["type"]
                 .as_array()
@@ -135,13 +136,13 @@ fn documented_ranges_are_the_enforced_ones() {
                     b.abs().max(1e-3) * 1e-6
                 };
                 let outside = b + dir * step;
-                let errors = errors_with(&library, &pointer, number(outside, integer));
+                let errors = errors_with(&library, &pointer, number(outside, integer), *algorithm);
                 assert!(
                     errors.iter().any(|e| e == &pointer),
                     "{pointer} = {outside} (past {b}) was accepted"
                 );
                 let inside = if inclusive { b } else { b - dir * step };
-                let errors = errors_with(&library, &pointer, number(inside, integer));
+                let errors = errors_with(&library, &pointer, number(inside, integer), *algorithm);
                 assert!(
                     !errors.iter().any(|e| e == &pointer),
                     "{pointer} = {inside} (within {b}) was refused"
@@ -150,7 +151,12 @@ fn documented_ranges_are_the_enforced_ones() {
             }
         }
     }
-    assert!(checked >= 20, "only {checked} bounds checked");
+    assert!(checked >= 40, "only {checked} bounds checked");
+    assert!(
+        basplan::http::unplaced_bounds().is_empty(),
+        "bounds without a place in the document: {:?}",
+        basplan::http::unplaced_bounds()
+    );
 }
 
 fn number(v: f64, integer: bool) -> Value {
@@ -164,7 +170,12 @@ fn number(v: f64, integer: bool) -> Value {
 /// The pointers of the validation errors of the paper's case with `pointer` set to `v`.
 /// Settings that would make the value meaningless elsewhere are adjusted (e.g. the
 /// duration's bound is checked with a sample interval that keeps it whole).
-fn errors_with(library: &RobotLibrary, pointer: &str, v: Value) -> Vec<String> {
+fn errors_with(
+    library: &RobotLibrary,
+    pointer: &str,
+    v: Value,
+    algorithm: Option<&str>,
+) -> Vec<String> {
     let mut req = paper_case2();
     let (parent, key) = pointer.rsplit_once('/').expect("pointer");
     let parent = if parent.is_empty() { "" } else { parent };
@@ -191,17 +202,7 @@ fn errors_with(library: &RobotLibrary, pointer: &str, v: Value) -> Vec<String> {
             req["velocity_limit"]["h"] = Value::from(1e4);
         }
     }
-    let owner = match key {
-        "damping" | "iterations" => Some("dls"),
-        "population" | "crossover_rate" | "mutation_rate" | "mutation_scale" | "elite" => {
-            Some("ga")
-        }
-        "inertia" | "cognitive" | "social" | "max_velocity" => Some("pso"),
-        "alpha" | "beta0" | "gamma" => Some("firefly"),
-        "contraction" => Some("qpso"),
-        _ => None,
-    };
-    if let Some(algorithm) = owner {
+    if let Some(algorithm) = algorithm {
         req["solver"]["algorithm"] = Value::from(algorithm);
     }
     if key == "elite" {

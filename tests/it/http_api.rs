@@ -3,8 +3,8 @@
 //! CORS, CSV, the store's eviction rule, and a server that keeps serving while a
 //! client sends garbage.
 
-mod support;
-
+use crate::support::api::{client, get_json, invalid, post, problem};
+use crate::support::server::{Server, config, long_request, paper_case2};
 use basplan::http::{Config, StoreBounds};
 use basplan::{Limits, PlanRequest, RobotLibrary};
 use reqwest::StatusCode;
@@ -12,8 +12,6 @@ use serde_json::{Value, json};
 use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::time::Duration;
-use support::api::{client, get_json, invalid, post, problem};
-use support::server::{Server, config, long_request, paper_case2};
 
 /// Sends a 2 MiB POST (with Content-Length, or chunked) on a raw connection, ignoring
 /// write errors once the server stops reading, and returns the head of the answer.
@@ -83,7 +81,7 @@ fn plans_are_created_stored_and_read_back() {
         )
         .expect("task");
     let direct = basplan::plan(&task, &Default::default()).expect("plan");
-    let mut direct = serde_json::to_value(&direct).expect("json");
+    let mut direct = serde_json::to_value(direct.body(None)).expect("json");
     let mut served = created.clone();
     for v in [&mut direct, &mut served] {
         v["summary"]["solve_ms"] = json!(0);
@@ -219,8 +217,8 @@ fn robots_health_readiness_and_metrics() {
         .text()
         .expect("text");
     for needle in [
-        "basplan_http_requests_total{route=\"/v1/plans\",method=\"POST\",status=\"201\"} 1",
-        "basplan_http_requests_total{route=\"/v1/robots/{id}\",method=\"GET\",status=\"404\"} 1",
+        "basplan_http_requests_total{method=\"POST\",route=\"/v1/plans\",status=\"201\"} 1",
+        "basplan_http_requests_total{method=\"GET\",route=\"/v1/robots/{id}\",status=\"404\"} 1",
         "basplan_solve_duration_seconds_count 1",
         "basplan_solves_running 0",
         "basplan_stored_plans 1",

@@ -1,9 +1,9 @@
-//! The planner through its public library interface: reproducibility, cancellation,
-//! workspace, infeasible paths, every path kind, and validation of bad input.
+//! The planner through its public library interface, every plan checked by the oracle:
+//! reproducibility, cancellation, workspace, infeasible paths, every path kind, and
+//! validation of bad input.
 
-mod common;
+use crate::support::requests::*;
 use basplan::{Limits, PlanError, PlanRequest};
-use common::*;
 use proptest::prelude::*;
 use serde_json::{Value, json};
 use std::sync::Arc;
@@ -16,9 +16,7 @@ fn kuka() -> Value {
 
 /// The trajectory JSON without the one wall-clock field.
 fn json_without_timing(req: &Value) -> String {
-    let mut v = serde_json::to_value(run(req)).expect("serialises");
-    v["summary"]["solve_ms"] = json!(0);
-    v.to_string()
+    without_timing(&run(req)).to_string()
 }
 
 #[test]
@@ -45,16 +43,16 @@ fn a_missing_seed_is_drawn_and_echoed() {
     let seed = traj.seed();
     assert!(seed < (1 << 53));
     let again = with_solver(&kuka(), json!({ "seed": seed }));
-    let mut a = serde_json::to_value(&traj).expect("json");
-    let mut b = serde_json::to_value(run(&again)).expect("json");
-    a["summary"]["solve_ms"] = json!(0);
-    b["summary"]["solve_ms"] = json!(0);
-    assert_eq!(a, b, "replaying the echoed seed reproduces the plan");
+    assert_eq!(
+        without_timing(&traj),
+        without_timing(&run(&again)),
+        "replaying the echoed seed reproduces the plan"
+    );
 }
 
 #[test]
 fn output_follows_the_contract() {
-    let v = serde_json::to_value(run(&kuka())).expect("json");
+    let v = body(&run(&kuka()));
     assert_eq!(v["robot"], "kuka-iiwa7-r800");
     assert_eq!(v["joint_names"].as_array().map(Vec::len), Some(7));
     let s0 = &v["samples"][0];
@@ -112,34 +110,27 @@ fn summary_is_computed_from_the_samples() {
     assert!(s.fk_evaluations > s.rounds && s.rounds >= 150);
 }
 
-/// Plans `req` on another thread, raises the flag after `after`, and asserts the plan
-/// reports cancellation within `within`.
-fn assert_cancels(req: &Value, after: Duration, within: Duration) {
-    let task = task(req);
-    let flag = Arc::new(AtomicBool::new(false));
-    let f2 = flag.clone();
-    let start = Instant::now();
-    let worker = std::thread::spawn(move || basplan::plan(&task, &f2));
-    std::thread::sleep(after);
-    flag.store(true, Ordering::Relaxed);
-    let result = worker.join().expect("no panic");
-    assert_eq!(result.err(), Some(PlanError::Cancelled));
-    assert!(
-        start.elapsed() < within,
-        "cancellation was not observed in time"
-    );
-}
-
 #[test]
-fn cancellation_stops_a_long_plan_promptly() {
+fn cancellation_stops_a_long_plan_at_the_next_sample() {
     let mut req = kuka();
     req["duration"] = json!(20000.0); // 100,001 samples: seconds of work
-    assert_cancels(&req, Duration::from_millis(50), Duration::from_secs(30));
+    let task = task(&req);
+    let flag = AtomicBool::new(false);
+    let mut seen = 0;
+    // The flag rises as sample 5 is accepted; the plan stops before sample 6.
+    let result = basplan::plan_with(&task, &flag, |_, _| {
+        seen += 1;
+        if seen == 6 {
+            flag.store(true, Ordering::Relaxed);
+        }
+    });
+    assert_eq!(result.err(), Some(PlanError::Cancelled));
+    assert_eq!(seen, 6, "no sample after the flag");
 }
 
 /// One sample that would take minutes (a target out of reach, a large firefly swarm,
 /// the highest round cap) still stops soon after the flag is raised: the loop checks it
-/// every round.
+/// every round, not only every sample.
 #[test]
 fn cancellation_is_seen_between_rounds_of_one_sample() {
     let mut req = kuka();
@@ -148,7 +139,28 @@ fn cancellation_is_seen_between_rounds_of_one_sample() {
     req["duration"] = json!(0.2);
     req["path"] = json!({ "type": "line", "from": [0.4, 0.3, 1.0], "to": [3.0, 0.3, 1.0] });
     req["solver"] = json!({ "algorithm": "firefly", "population": 200, "iterations": 5, "max_rounds": 10000, "seed": 1 });
-    assert_cancels(&req, Duration::from_millis(100), Duration::from_secs(10));
+    let task = task(&req);
+    let flag = Arc::new(AtomicBool::new(false));
+    let (started_tx, started) = std::sync::mpsc::channel();
+    let f2 = flag.clone();
+    let worker = std::thread::spawn(move || {
+        // Sample 0 is reported just before the loop starts on sample 1's rounds.
+        basplan::plan_with(&task, &f2, |_, _| {
+            let _ = started_tx.send(());
+        })
+    });
+    started.recv().expect("sample 0 reported");
+    // The loop's own check of the flag comes microseconds after sample 0; 200 ms later
+    // the plan is well inside sample 1's rounds (which take minutes in all).
+    std::thread::sleep(Duration::from_millis(200));
+    let raised = Instant::now();
+    flag.store(true, Ordering::Relaxed);
+    let result = worker.join().expect("no panic");
+    assert_eq!(result.err(), Some(PlanError::Cancelled));
+    assert!(
+        raised.elapsed() < Duration::from_secs(10),
+        "cancellation was not observed between rounds"
+    );
 }
 
 #[test]
@@ -157,8 +169,7 @@ fn workspace_box_is_never_left() {
     // flagged rather than follow the target out.
     let mut req = kuka();
     req["workspace"] = json!({ "min": [-1.0, -1.0, 0.0], "max": [1.0, 0.37, 2.0] });
-    let traj = run(&req);
-    assert_within_limits(&req, &traj);
+    let (traj, checked) = checked_run(&req);
     assert!(traj.summary().flagged_samples > 0);
     assert!(
         traj.warnings()
@@ -166,7 +177,7 @@ fn workspace_box_is_never_left() {
             .any(|w| w.contains("could not reach"))
     );
     assert!(
-        traj.summary().max_error > 0.02,
+        checked.max_error > 0.02,
         "the cut part of the circle cannot be tracked"
     );
 }
@@ -185,8 +196,7 @@ fn too_fast_a_path_is_reported_not_forced() {
     for algorithm in ["bas", "dls"] {
         let mut r = req.clone();
         r["solver"]["algorithm"] = json!(algorithm);
-        let traj = run(&r);
-        assert_within_limits(&r, &traj);
+        let (traj, _) = checked_run(&r);
         assert!(traj.summary().flagged_samples >= 5, "{algorithm}");
         assert!(!traj.warnings().is_empty());
     }
@@ -206,9 +216,9 @@ fn every_path_kind_plans_within_limits() {
         let mut req = base.clone();
         req["path"] = path.clone();
         req["duration"] = json!(2.0);
-        let traj = run(&req);
-        assert_within_limits(&req, &traj);
-        assert!(traj.summary().max_error < 0.05, "{path}");
+        let (_, checked) = checked_run(&req);
+        // A 5 cm bound: these short paths start on or near the start pose.
+        assert!(checked.max_error < 0.05, "{path}: {checked:?}");
     }
 }
 
@@ -218,8 +228,7 @@ fn velocity_scale_and_robot_caps_bound_each_joint() {
     req["velocity_limit"] =
         json!({ "h": 5.0, "w": 1.0, "omega": 2.0, "scale": [1, 0.5, 1, 0.2, 1, 1, 0.1] });
     req["duration"] = json!(6.0);
-    let traj = run(&req);
-    assert_within_limits(&req, &traj);
+    let (traj, _) = checked_run(&req);
     // The robot's A1 maximum (98 °/s) caps h + w·sin(ωt) ≤ 6 rad/s.
     assert!((traj.velocity_limit(3)[0] - 98f64.to_radians()).abs() < 1e-12);
 }
@@ -388,42 +397,54 @@ fn numbers_request(h: f64, w: f64, omega: f64, q: [f64; 7], band: f64) -> Value 
     })
 }
 
+/// A value that no field accepts: not finite, or far out of every range.
+fn bad_number() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        Just(-1e300),
+        Just(1e300),
+    ]
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    /// Any numbers at all, NaN and infinities included: either a task, or errors that
-    /// each name a field; and whatever plans never breaks a limit.
+    /// A non-finite or out-of-range number in any one numeric field is refused with an
+    /// error at exactly that field. serde_json cannot hold NaN, so the number reaches the
+    /// library's request type directly.
     #[test]
-    fn arbitrary_numbers_never_panic_or_break_limits(
-        h in proptest::num::f64::ANY,
-        w in proptest::num::f64::ANY,
-        omega in prop_oneof![proptest::num::f64::ANY, -5.0..5.0f64],
-        q in proptest::array::uniform7(prop_oneof![proptest::num::f64::ANY, -2.0..2.0f64]),
-        band in prop_oneof![proptest::num::f64::ANY, 1e-6..1e-2f64],
-    ) {
-        // serde_json cannot hold NaN: a non-finite number reaches the library directly.
+    fn a_bad_number_is_refused_at_its_field(field in 0..9usize, joint in 0..7usize, v in bad_number()) {
         let mut req = PlanRequest::from_value(&numbers_request(1.0, 0.0, 0.0, [0.0; 7], 1e-3)).expect("template");
-        req.velocity_limit.h = h;
-        req.velocity_limit.w = w;
-        req.velocity_limit.omega = omega;
-        req.initial_joints = Some(q.to_vec());
-        req.solver.error_band = Some(band);
-        match req.validate(&library(), &Limits::default()) {
-            Err(e) => {
-                prop_assert!(!e.errors.is_empty());
-                for fe in &e.errors {
-                    prop_assert!(fe.pointer.starts_with('/'), "{:?}", fe);
-                }
+        let pointer = match field {
+            0 => { req.velocity_limit.h = v; "/velocity_limit/h".to_owned() }
+            1 => { req.velocity_limit.w = v; "/velocity_limit/w".to_owned() }
+            2 => { req.velocity_limit.omega = v; "/velocity_limit/omega".to_owned() }
+            3 => {
+                let mut q = vec![0.0; 7];
+                q[joint] = v;
+                req.initial_joints = Some(q);
+                format!("/initial_joints/{joint}")
             }
-            Ok(task) => {
-                let traj = basplan::plan(&task, &AtomicBool::new(false)).expect("plan");
-                let as_json = numbers_request(h, w, omega, q, band);
-                assert_within_limits(&as_json, &traj);
+            4 => { req.solver.common.error_band = Some(v); "/solver/error_band".to_owned() }
+            5 => { req.duration = v; "/duration".to_owned() }
+            6 => { req.sample_interval = v; "/sample_interval".to_owned() }
+            7 => { req.steady_state_from = Some(v); "/steady_state_from".to_owned() }
+            _ => {
+                req.solver.method = basplan::solve::MethodRequest::Bas(basplan::solve::BasRequest {
+                    c1: Some(v),
+                    ..Default::default()
+                });
+                "/solver/c1".to_owned()
             }
-        }
+        };
+        let e = req.validate(&library(), &Limits::default()).expect_err("refused");
+        prop_assert!(e.errors.iter().any(|fe| fe.pointer == pointer), "{pointer}: {e}");
     }
 
-    /// Valid random profiles and starts: every step inside the velocity box.
+    /// Valid random profiles, starts and algorithms: every plan checks out against the
+    /// oracle (limits, steps, positions, errors).
     #[test]
     fn random_valid_tasks_respect_every_limit(
         h in 0.05..3.0f64,
@@ -436,10 +457,11 @@ proptest! {
         let mut req = numbers_request(h, w_frac * h, omega, q, 1e-4);
         req["solver"]["seed"] = json!(seed);
         if algorithm > 0 {
-            let name = ["bas", "dls", "ga", "pso", "firefly", "qpso"][algorithm];
+            let name = basplan::solve::Algorithm::ALL[algorithm].name();
             req["solver"] = json!({ "algorithm": name, "max_rounds": 5, "seed": seed });
         }
-        let traj = run(&req);
-        assert_within_limits(&req, &traj);
+        let (traj, _) = checked_run(&req);
+        prop_assert_eq!(traj.summary().velocity_violations, 0);
+        prop_assert!(traj.summary().max_velocity_ratio <= 1.0);
     }
 }

@@ -5,11 +5,9 @@
 //! screenshot to `target/dashboard.png`. Needs Node.js, `npm ci` in `tests/browser` and
 //! Debian's `chromium`; `.ci/run` installs them.
 
-mod support;
-
+use crate::support::server::{Server, config};
 use std::path::Path;
 use std::process::Command;
-use support::server::{Server, config};
 
 #[test]
 fn dashboard_plans_plots_and_streams_in_chromium() {

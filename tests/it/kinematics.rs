@@ -12,112 +12,15 @@
 //! Comparing the flange pose (not only its origin) at random configurations pins every
 //! joint's zero and direction, so the angles this service emits mean the same on a real
 //! controller. The same chains, written as URDF files in `tests/data/`, go through the
-//! service's URDF import and must agree with the built-in robots as well.
+//! service's URDF import and must agree with the built-in robots as well. The chains
+//! themselves are the oracle's (`support/oracle.rs`), which every plan test uses.
 
-mod common;
-
+use crate::support::oracle;
+use crate::support::requests::{data, library};
 use basplan::robot::UrdfRobot;
-use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::f64::consts::{FRAC_PI_2, PI};
-
-/// One element of a URDF chain: a joint's `origin` (xyz, rpy) and `axis`, or a fixed joint.
-enum Element {
-    Joint([f64; 3], [f64; 3], [f64; 3]),
-    Fixed([f64; 3], [f64; 3]),
-}
-use Element::{Fixed, Joint};
-
-/// URDF rpy, written out as the spec defines it: `Rz(yaw) · Ry(pitch) · Rx(roll)` about
-/// fixed axes (deliberately not nalgebra's Euler helper, which the service uses).
-fn rpy([r, p, y]: [f64; 3]) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), y)
-        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), p)
-        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), r)
-}
-
-fn place(xyz: [f64; 3], angles: [f64; 3]) -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::new(xyz[0], xyz[1], xyz[2]), rpy(angles))
-}
-
-fn flange_pose(chain: &[Element], q: &[f64]) -> Isometry3<f64> {
-    let mut t = Isometry3::identity();
-    let mut q = q.iter();
-    for e in chain {
-        match e {
-            Joint(xyz, angles, axis) => {
-                t *= place(*xyz, *angles);
-                let axis = Unit::new_normalize(Vector3::from(*axis));
-                t *=
-                    UnitQuaternion::from_axis_angle(&axis, *q.next().expect("one angle per joint"));
-            }
-            Fixed(xyz, angles) => t *= place(*xyz, *angles),
-        }
-    }
-    t
-}
-
-const Z: [f64; 3] = [0.0, 0.0, 1.0];
-const NONE: [f64; 3] = [0.0; 3];
-
-const IIWA7: &[Element] = &[
-    Joint([0.0, 0.0, 0.1475], NONE, Z),
-    Joint([0.0, -0.0105, 0.1925], NONE, [0.0, 1.0, 0.0]),
-    Joint([0.0, 0.0105, 0.2075], NONE, Z),
-    Joint([0.0, 0.0105, 0.1925], NONE, [0.0, -1.0, 0.0]),
-    Joint([0.0, -0.0105, 0.2075], NONE, Z),
-    Joint([0.0, -0.0707, 0.1925], NONE, [0.0, 1.0, 0.0]),
-    Joint([0.0, 0.0707, 0.091], NONE, Z),
-    Fixed([0.0, 0.0, 0.035], NONE),
-];
-
-const IIWA14: &[Element] = &[
-    Joint([0.0, 0.0, 0.1475], NONE, Z),
-    Joint([0.0, -0.01, 0.2125], NONE, [0.0, 1.0, 0.0]),
-    Joint([0.0, 0.01, 0.228], NONE, Z),
-    Joint([0.0, 0.0105, 0.192], NONE, [0.0, -1.0, 0.0]),
-    Joint([0.0, -0.0105, 0.2075], NONE, Z),
-    Joint([0.0, -0.0707, 0.1925], NONE, [0.0, 1.0, 0.0]),
-    Joint([0.0, 0.0707, 0.091], NONE, Z),
-    Fixed([0.0, 0.0, 0.035], NONE),
-];
-
-const PANDA: &[Element] = &[
-    Joint([0.0, 0.0, 0.333], NONE, Z),
-    Joint(NONE, [-FRAC_PI_2, 0.0, 0.0], Z),
-    Joint([0.0, -0.316, 0.0], [FRAC_PI_2, 0.0, 0.0], Z),
-    Joint([0.0825, 0.0, 0.0], [FRAC_PI_2, 0.0, 0.0], Z),
-    Joint([-0.0825, 0.384, 0.0], [-FRAC_PI_2, 0.0, 0.0], Z),
-    Joint(NONE, [FRAC_PI_2, 0.0, 0.0], Z),
-    Joint([0.088, 0.0, 0.0], [FRAC_PI_2, 0.0, 0.0], Z),
-    Fixed([0.0, 0.0, 0.107], NONE),
-];
-
-/// default_kinematics.yaml's roll, rounded there to 10 digits (π/2 + 3.3e-10).
-#[allow(clippy::approx_constant)]
-const UR_ROLL: f64 = 1.570_796_327;
-
-/// default_kinematics.yaml keeps UR's calibration rounding (the roll above, z ≈ −2e-11 m);
-/// the differences from the exact values are below 1e-9 m at the tool.
-const UR5E: &[Element] = &[
-    Joint([0.0, 0.0, 0.1625], NONE, Z),
-    Joint(NONE, [UR_ROLL, 0.0, 0.0], Z),
-    Joint([-0.425, 0.0, 0.0], NONE, Z),
-    Joint([-0.3922, 0.0, 0.1333], NONE, Z),
-    Joint(
-        [0.0, -0.0997, -2.044881182297852e-11],
-        [UR_ROLL, 0.0, 0.0],
-        Z,
-    ),
-    Joint(
-        [0.0, 0.0996, -2.042830148012698e-11],
-        [1.570796326589793, PI, PI],
-        Z,
-    ),
-    Fixed(NONE, [0.0, -FRAC_PI_2, -FRAC_PI_2]),
-    Fixed(NONE, [FRAC_PI_2, 0.0, FRAC_PI_2]),
-];
 
 /// Random configurations inside the robot's limits.
 fn configurations(robot: &basplan::robot::Robot, n: usize) -> Vec<Vec<f64>> {
@@ -143,11 +46,12 @@ fn assert_same_pose(what: &str, q: &[f64], a: &Isometry3<f64>, b: &Isometry3<f64
     }
 }
 
-fn check(robot_id: &str, urdf: &[Element]) {
-    let lib = common::library();
+fn check(robot_id: &str) {
+    let lib = library();
     let robot = lib.get(robot_id).expect("robot");
+    let arm = oracle::built_in(robot_id);
     for q in configurations(&robot, 2000) {
-        let oracle = flange_pose(urdf, &q);
+        let oracle = arm.pose(&q);
         assert_same_pose(robot_id, &q, &robot.chain().pose(&q), &oracle);
         let pos = robot.chain().position(&q);
         assert!(
@@ -159,29 +63,51 @@ fn check(robot_id: &str, urdf: &[Element]) {
 
 #[test]
 fn iiwa7_dh_matches_manufacturer_urdf() {
-    check("kuka-iiwa7-r800", IIWA7);
+    check("kuka-iiwa7-r800");
 }
 
 #[test]
 fn iiwa14_dh_matches_manufacturer_urdf() {
-    check("kuka-iiwa14-r820", IIWA14);
+    check("kuka-iiwa14-r820");
 }
 
 #[test]
 fn panda_modified_dh_matches_franka_description() {
-    check("franka-panda", PANDA);
+    check("franka-panda");
 }
 
 #[test]
 fn ur5e_dh_matches_ur_description() {
-    check("ur5e", UR5E);
+    check("ur5e");
+}
+
+#[test]
+fn five_link_planar_matches_its_closed_form() {
+    check("five-link-planar");
+}
+
+/// The oracle's own URDF reader gives the hand-written chains back from the URDF files,
+/// so it can check inline URDF robots too.
+#[test]
+fn the_oracles_urdf_reader_agrees_with_its_chains() {
+    for (file, base, id) in [
+        ("kuka-iiwa7-r800.urdf", None, "kuka-iiwa7-r800"),
+        ("franka-panda.urdf", None, "franka-panda"),
+        ("ur5e.urdf", Some("base_link_inertia"), "ur5e"),
+    ] {
+        let read = oracle::from_urdf(&data(file), base, None, None);
+        let written = oracle::built_in(id);
+        assert_eq!(read.limits.len(), written.limits.len(), "{file}");
+        for q in configurations(&library().get(id).expect("robot"), 200) {
+            assert_same_pose(file, &q, &read.pose(&q), &written.pose(&q));
+        }
+    }
 }
 
 /// A URDF file of `tests/data/` imported by the service, from `base` to its only leaf.
 fn imported(file: &str, base: Option<&str>) -> basplan::robot::Robot {
-    let path = format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR"));
     UrdfRobot {
-        urdf: std::fs::read_to_string(path).expect("test URDF"),
+        urdf: data(file),
         base_link: base.map(str::to_owned),
         tip_link: None,
         tip_offset: None,
@@ -192,7 +118,7 @@ fn imported(file: &str, base: Option<&str>) -> basplan::robot::Robot {
 
 #[test]
 fn imported_urdf_equals_the_built_in_robots() {
-    let lib = common::library();
+    let lib = library();
     for (file, base, id) in [
         ("kuka-iiwa7-r800.urdf", None, "kuka-iiwa7-r800"),
         ("franka-panda.urdf", None, "franka-panda"),
@@ -225,11 +151,7 @@ fn imported_urdf_equals_the_built_in_robots() {
 fn a_tool_offset_moves_the_end_effector_in_the_tip_frame() {
     let plain = imported("kuka-iiwa7-r800.urdf", None);
     let mut with_tool = UrdfRobot {
-        urdf: std::fs::read_to_string(format!(
-            "{}/tests/data/kuka-iiwa7-r800.urdf",
-            env!("CARGO_MANIFEST_DIR")
-        ))
-        .expect("test URDF"),
+        urdf: data("kuka-iiwa7-r800.urdf"),
         base_link: Some("link_0".into()),
         tip_link: Some("link_7".into()),
         tip_offset: Some([0.1, -0.05, 0.235]),
@@ -246,7 +168,7 @@ fn a_tool_offset_moves_the_end_effector_in_the_tip_frame() {
 
 #[test]
 fn candle_pose_points_straight_up() {
-    let lib = common::library();
+    let lib = library();
     let r = lib.get("kuka-iiwa7-r800").expect("robot");
     let p = r.chain().position(&[0.0; 7]);
     assert!((p - Vector3::new(0.0, 0.0, 0.34 + 0.4 + 0.4 + 0.126)).norm() < 1e-12);

@@ -1,7 +1,5 @@
 //! The command line, run as a real process.
 
-mod common;
-
 use std::process::Command;
 
 fn basplan(args: &[&str]) -> std::process::Output {
@@ -82,7 +80,7 @@ fn robots_lists_the_built_in_library() {
         .iter()
         .map(|r| r["id"].as_str().unwrap_or(""))
         .collect();
-    assert_eq!(ids, common::BUILT_IN_IDS);
+    assert_eq!(ids, crate::support::requests::BUILT_IN_IDS);
     assert_eq!(v[1]["dof"], 7);
     assert_eq!(v[1]["joints"][0]["name"], "A1");
     assert!(
@@ -160,6 +158,6 @@ fn robots_lists_the_robots_dir_too() {
         .iter()
         .filter_map(|r| r["id"].as_str())
         .collect();
-    assert_eq!(ids[..5], common::BUILT_IN_IDS);
+    assert_eq!(ids[..5], crate::support::requests::BUILT_IN_IDS);
     assert_eq!(ids[5..], ["iiwa7-with-tool", "scara-lift"]);
 }

@@ -1,14 +1,12 @@
 //! The real `basplan` binary: starts from flags and environment, logs structured lines,
 //! and shuts down on SIGTERM within its grace period, even with a solve running.
 
-mod support;
-
+use crate::support::server::long_request;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
-use support::server::long_request;
 
 /// A running binary, its address, and its log lines as they come.
 struct Binary {
@@ -131,15 +129,34 @@ fn sigterm_with_a_running_solve_exits_after_the_grace_period() {
         assert!(Instant::now() < deadline, "the solve never started");
         std::thread::sleep(Duration::from_millis(20));
     }
+    let signalled = Instant::now();
     server.terminate();
     server.wait_for_log("shutdown signal");
     let status = server.wait_exit(Duration::from_secs(20));
+    let took = signalled.elapsed();
     assert!(status.success(), "{status:?}");
-    // The dropped request's connection is closed, not left hanging.
+    // The open request kept the server for its whole grace period (1 s), not longer than
+    // the grace plus the runtime's own bounded shutdown (another grace).
+    assert!(
+        took >= Duration::from_millis(950),
+        "exited after {took:?}, before the 1 s grace period"
+    );
+    assert!(took < Duration::from_secs(10), "exited only after {took:?}");
+    // The dropped request's connection is closed (end of stream or reset), not left
+    // hanging until the read timeout.
     long.set_read_timeout(Some(Duration::from_secs(5)))
         .expect("timeout");
     let mut rest = Vec::new();
-    let _ = long.read_to_end(&mut rest);
+    match long.read_to_end(&mut rest) {
+        Ok(_) => {}
+        Err(e) => assert!(
+            !matches!(
+                e.kind(),
+                std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+            ),
+            "the connection was left open: {e}"
+        ),
+    }
 }
 
 #[test]
@@ -175,7 +192,7 @@ fn robots_dir_adds_the_operators_robots() {
     assert_eq!(scara["joints"][0]["type"], "prismatic");
     // The continuous wrist is unbounded: null, not a number and not a string.
     assert!(scara["joints"][3]["min"].is_null() && scara["joints"][3]["max"].is_null());
-    let mut req = support::server::paper_case2();
+    let mut req = crate::support::server::paper_case2();
     req["robot"] = serde_json::json!("iiwa7-with-tool");
     req["initial_joints"] = serde_json::json!([0.0, 0.5, 0.0, -1.0, 0.0, 1.0, 0.0]);
     req["duration"] = serde_json::json!(1.0);

@@ -1,5 +1,4 @@
 //! Calls of the plan API with a blocking client, and the checks of its problem answers.
-#![allow(dead_code)]
 
 use super::server::Server;
 use reqwest::StatusCode;

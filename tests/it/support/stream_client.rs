@@ -1,7 +1,6 @@
 //! A raw HTTP/1.1 client for streams: it reads exactly as fast as the caller asks (no
 //! buffering library in between), decodes chunked bodies, and stamps each line with its
 //! arrival time. Shared by the stream tests and the stream benchmark.
-#![allow(dead_code)]
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};

@@ -1,0 +1,191 @@
+//! The commands of the `basplan` binary, thin over the library: serve (the default),
+//! plan, compare, robots and openapi. Every failure is a [`CliError`] that says what
+//! failed and where, printed as one `error:` line.
+
+mod args;
+mod markdown;
+
+pub(crate) use args::Cli;
+
+use args::{Command, LogFormat, ServeArgs};
+use basplan::compare::CompareError;
+use basplan::http;
+use basplan::robot::LibraryError;
+use basplan::{Limits, PlanError, PlanRequest, RobotLibrary, ValidationError};
+use std::io::{IsTerminal as _, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// Why a command failed.
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum CliError {
+    /// A robot file could not be loaded.
+    #[error(transparent)]
+    Library(#[from] LibraryError),
+    /// The request is invalid: every field, one line.
+    #[error(transparent)]
+    Invalid(#[from] ValidationError),
+    /// A comparison's request or options are invalid.
+    #[error(transparent)]
+    Compare(#[from] CompareError),
+    /// The plan stopped.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file (`stdin`, `stdout`).
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The arguments do not make sense together.
+    #[error("{0}")]
+    Usage(String),
+    /// The server could not start or stopped with an error.
+    #[error("{0}")]
+    Serve(String),
+    /// A bug: something the library promises did not hold.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+fn io_error(path: impl std::fmt::Display) -> impl FnOnce(std::io::Error) -> CliError {
+    move |source| CliError::Io {
+        path: path.to_string(),
+        source,
+    }
+}
+
+/// Runs the command line.
+pub(crate) fn run(cli: Cli) -> Result<(), CliError> {
+    let mut library = RobotLibrary::built_in()?;
+    if let Some(dir) = &cli.robots_dir {
+        library = library.with_dir(dir)?;
+    }
+    match cli.command.unwrap_or(Command::Serve(cli.serve)) {
+        Command::Serve(args) => serve(&args, library),
+        Command::Openapi { out } => write_text(out, &http::openapi_json()),
+        Command::Robots => {
+            let infos: Vec<_> = library.iter().map(|r| r.info()).collect();
+            write_json(None, &infos)
+        }
+        Command::Compare(args) => {
+            let options = args.options().map_err(CliError::Usage)?;
+            let req = read_request(&args.request)?;
+            let report = basplan::compare::compare(
+                &req,
+                &library,
+                &Limits::default(),
+                &options,
+                &AtomicBool::new(false),
+            )?;
+            if let Some(path) = args.json {
+                write_json(Some(path), &report)?;
+            }
+            write_text(None, &markdown::markdown(&report))
+        }
+        Command::Plan {
+            request,
+            out,
+            summary,
+        } => {
+            let req = read_request(&request)?;
+            let task = req.validate(&library, &Limits::default())?;
+            let traj = basplan::plan(&task, &AtomicBool::new(false))?;
+            if !traj.is_finite() {
+                return Err(CliError::Internal(
+                    "the plan holds a non-finite number".into(),
+                ));
+            }
+            for w in traj.warnings() {
+                eprintln!("warning: {w}");
+            }
+            if summary {
+                write_json(out, traj.summary())
+            } else {
+                write_json(out, &traj.body(None))
+            }
+        }
+    }
+}
+
+/// Reads and parses a plan request file (`-` is standard input).
+fn read_request(path: &Path) -> Result<PlanRequest, CliError> {
+    let text = if path.as_os_str() == "-" {
+        std::io::read_to_string(std::io::stdin()).map_err(io_error("stdin"))?
+    } else {
+        std::fs::read_to_string(path).map_err(io_error(path.display()))?
+    };
+    Ok(PlanRequest::from_json(&text)?)
+}
+
+/// Runs the server until SIGTERM or Ctrl-C, then exits within the grace period.
+fn serve(args: &ServeArgs, library: RobotLibrary) -> Result<(), CliError> {
+    let config = args.config().map_err(CliError::Usage)?;
+    init_logging(args.log_format);
+    let grace = config.grace;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .max_blocking_threads(config.workers * 2 + 4)
+        .build()
+        .map_err(|e| CliError::Serve(format!("runtime: {e}")))?;
+    let result = runtime.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(config.bind)
+            .await
+            .map_err(|e| CliError::Serve(format!("cannot listen on {}: {e}", config.bind)))?;
+        let addr = listener
+            .local_addr()
+            .map_err(|e| CliError::Serve(e.to_string()))?;
+        if config.token.is_none() {
+            tracing::warn!("no token configured (--token / BASPLAN_TOKEN): /v1 is open to anyone who can reach {addr}");
+        }
+        tracing::info!(%addr, workers = config.workers, robots = ?library.ids(), "basplan listening");
+        let state =
+            http::AppState::new(config, library).map_err(|e| CliError::Serve(e.to_string()))?;
+        http::serve(listener, state, http::shutdown_signal())
+            .await
+            .map_err(|e| CliError::Serve(e.to_string()))
+    });
+    // Solves of dropped requests stop within one sample; do not wait longer than grace.
+    runtime.shutdown_timeout(grace);
+    if result.is_ok() {
+        tracing::info!("stopped");
+    }
+    result
+}
+
+fn init_logging(format: LogFormat) {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal());
+    match format {
+        LogFormat::Plain => builder.init(),
+        LogFormat::Json => builder
+            .json()
+            .flatten_event(true)
+            .with_current_span(true)
+            .init(),
+    }
+}
+
+/// Writes `text` to `out`, or to standard output.
+fn write_text(out: Option<PathBuf>, text: &str) -> Result<(), CliError> {
+    match out {
+        Some(path) => std::fs::write(&path, text).map_err(io_error(path.display())),
+        None => std::io::stdout()
+            .write_all(text.as_bytes())
+            .map_err(io_error("stdout")),
+    }
+}
+
+/// Writes `value` as pretty JSON to `out`, or to standard output.
+fn write_json<T: serde::Serialize>(out: Option<PathBuf>, value: &T) -> Result<(), CliError> {
+    let mut text =
+        serde_json::to_string_pretty(value).map_err(|e| CliError::Internal(e.to_string()))?;
+    text.push('\n');
+    write_text(out, &text)
+}

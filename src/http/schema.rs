@@ -1,0 +1,199 @@
+//! What the derives cannot say in the OpenAPI document: the `solver` member's tagged
+//! union (its common settings and each algorithm's parameters, split by hand in the core
+//! so that a foreign parameter is named as such), and the numeric bounds, which come
+//! from the validation constants ([`crate::validation::Documented`]) rather than being
+//! written a second time in attributes.
+
+use crate::solve::{
+    Algorithm, BasRequest, DlsRequest, FireflyRequest, GaRequest, PsoRequest, QpsoRequest,
+    SolverCommon, SolverRequest,
+};
+use crate::validation::{Bound, Documented, Limits};
+use std::borrow::Cow;
+use utoipa::openapi::schema::{
+    AdditionalProperties, ArrayItems, Discriminator, Object, ObjectBuilder, OneOfBuilder, Schema,
+    Type,
+};
+use utoipa::openapi::{OpenApi, RefOr};
+use utoipa::{PartialSchema, ToSchema};
+
+/// The object schema of a derived struct.
+fn object_of<T: PartialSchema>() -> Object {
+    match T::schema() {
+        RefOr::T(Schema::Object(o)) => o,
+        _ => Object::new(),
+    }
+}
+
+/// One algorithm's branch of the `solver` union: `algorithm`, the common settings and the
+/// algorithm's own parameters, nothing else, with their documented bounds.
+fn branch(algorithm: Algorithm, own: Object, own_name: &str) -> Schema {
+    let mut b = ObjectBuilder::new()
+        .schema_type(Type::Object)
+        .description(Some(format!(
+            "Solver settings for `{algorithm}`; absent settings take their defaults."
+        )))
+        .property(
+            "algorithm",
+            ObjectBuilder::new()
+                .schema_type(Type::String)
+                .enum_values(Some([algorithm.name()])),
+        )
+        .additional_properties(Some(AdditionalProperties::<Schema>::FreeForm(false)));
+    if algorithm != Algorithm::Bas {
+        b = b.required("algorithm");
+    }
+    for (name, schema) in object_of::<SolverCommon>()
+        .properties
+        .into_iter()
+        .chain(own.properties)
+    {
+        b = b.property(name, schema);
+    }
+    let mut object = b.build();
+    let bounds = crate::task::documented_bounds(&Limits::default());
+    for d in bounds
+        .iter()
+        .filter(|d| d.schema == "SolverCommon" || d.schema == own_name)
+    {
+        apply(&mut object, d);
+    }
+    Schema::Object(object)
+}
+
+/// The component name of an algorithm's branch (`BasSolver`, …).
+fn branch_name(algorithm: Algorithm) -> String {
+    let name = algorithm.name();
+    let mut chars = name.chars();
+    let head: String = chars
+        .next()
+        .map(|c| c.to_ascii_uppercase())
+        .into_iter()
+        .collect();
+    format!("{head}{}Solver", chars.as_str())
+}
+
+/// An algorithm's own parameters: their schema and its name.
+fn own_parameters(algorithm: Algorithm) -> (Object, Cow<'static, str>) {
+    fn of<T: ToSchema>() -> (Object, Cow<'static, str>) {
+        (object_of::<T>(), T::name())
+    }
+    match algorithm {
+        Algorithm::Bas => of::<BasRequest>(),
+        Algorithm::Dls => of::<DlsRequest>(),
+        Algorithm::Ga => of::<GaRequest>(),
+        Algorithm::Pso => of::<PsoRequest>(),
+        Algorithm::Firefly => of::<FireflyRequest>(),
+        Algorithm::Qpso => of::<QpsoRequest>(),
+    }
+}
+
+impl PartialSchema for SolverRequest {
+    fn schema() -> RefOr<Schema> {
+        let mut discriminator = Discriminator::new("algorithm");
+        let mut one_of = OneOfBuilder::new().description(Some(
+            "Which solver, its seed and parameters. `algorithm` selects the branch (`bas` when \
+             absent); parameters of another algorithm are refused.",
+        ));
+        for a in Algorithm::ALL {
+            let reference = format!("#/components/schemas/{}", branch_name(a));
+            discriminator
+                .mapping
+                .insert(a.name().to_owned(), reference.clone());
+            one_of = one_of.item(RefOr::Ref(utoipa::openapi::Ref::new(reference)));
+        }
+        RefOr::T(Schema::OneOf(
+            one_of.discriminator(Some(discriminator)).build(),
+        ))
+    }
+}
+
+impl ToSchema for SolverRequest {
+    fn name() -> Cow<'static, str> {
+        Cow::Borrowed("SolverRequest")
+    }
+
+    fn schemas(schemas: &mut Vec<(String, RefOr<Schema>)>) {
+        for a in Algorithm::ALL {
+            let (own, name) = own_parameters(a);
+            schemas.push((branch_name(a), RefOr::T(branch(a, own, &name))));
+        }
+    }
+}
+
+/// Writes every documented bound into the document; returns the ones whose schema or
+/// property it could not find (a test keeps this empty).
+pub fn apply_bounds(doc: &mut OpenApi, bounds: &[Documented]) -> Vec<Documented> {
+    let mut missed = Vec::new();
+    let Some(components) = doc.components.as_mut() else {
+        return bounds.to_vec();
+    };
+    for d in bounds {
+        let applied = match components.schemas.get_mut(d.schema) {
+            Some(RefOr::T(Schema::Object(o))) => apply(o, d),
+            // The solver's parameter structs are inlined into its branches, which apply
+            // their own bounds.
+            None => is_solver_part(d.schema),
+            _ => false,
+        };
+        if !applied {
+            missed.push(*d);
+        }
+    }
+    missed
+}
+
+/// Whether `schema` is one of the structs the `solver` branches inline.
+fn is_solver_part(schema: &str) -> bool {
+    schema == SolverCommon::name()
+        || Algorithm::ALL
+            .iter()
+            .any(|&a| own_parameters(a).1 == schema)
+}
+
+/// Applies `d` to its property of `object` (to the items of an array property when the
+/// property ends in `[]`); false when there is no such number property.
+fn apply(object: &mut Object, d: &Documented) -> bool {
+    let (property, items) = match d.property.strip_suffix("[]") {
+        Some(p) => (p, true),
+        None => (d.property, false),
+    };
+    let target = match (object.properties.get_mut(property), items) {
+        (Some(RefOr::T(Schema::Object(o))), false) => Some(o),
+        (Some(RefOr::T(Schema::Array(a))), true) => match &mut a.items {
+            ArrayItems::RefOrSchema(s) => match s.as_mut() {
+                RefOr::T(Schema::Object(o)) => Some(o),
+                _ => None,
+            },
+            ArrayItems::False => None,
+        },
+        _ => None,
+    };
+    match target {
+        Some(o) => {
+            bound(o, d.bound);
+            true
+        }
+        None => false,
+    }
+}
+
+/// Sets the bound's ends on a number schema (an infinite end is left out).
+fn bound(o: &mut Object, b: Bound) {
+    use utoipa::Number;
+    match b {
+        Bound::Number(r) => {
+            let lo = r.lo.is_finite().then_some(Number::Float(r.lo));
+            if r.lo_open {
+                o.exclusive_minimum = lo;
+            } else {
+                o.minimum = lo;
+            }
+            o.maximum = r.hi.is_finite().then_some(Number::Float(r.hi));
+        }
+        Bound::Count(c) => {
+            o.minimum = Some(Number::UInt(c.lo as usize));
+            o.maximum = Some(Number::UInt(c.hi as usize));
+        }
+    }
+}

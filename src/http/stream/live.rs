@@ -1,0 +1,42 @@
+//! Plan-as-you-stream: the solve runs on a worker and feeds the stream sample by sample;
+//! the finished plan is stored under the id the stream's header announced. If the stream
+//! ends first, dropping its source aborts the solve task, whose reservation then frees
+//! the worker and whose cancellation flag stops the planner within one sample.
+
+use super::driver::{Feed, Source};
+use crate::Task;
+use crate::http::pool::Reservation;
+use crate::http::problem::Problem;
+use crate::http::store::PlanStore;
+use crate::setpoints::GrowingSamples;
+use std::sync::Arc;
+use tokio::sync::mpsc;
+use tokio_util::task::AbortOnDropHandle;
+
+/// Starts solving `task` on `worker` and returns the stream source it feeds; the plan is
+/// stored as `id` in `store` when done.
+pub(crate) fn source(task: Task, worker: Reservation, store: Arc<PlanStore>, id: String) -> Source {
+    let samples = GrowingSamples::new(task.sample_interval(), task.robot().dof());
+    let (feed_tx, feed) = mpsc::unbounded_channel();
+    let done_tx = feed_tx.clone();
+    let solve = tokio::spawn(async move {
+        let result = worker
+            .solve(
+                task,
+                move |joints, limit| {
+                    let _ = feed_tx.send(Feed::Sample([joints, limit].concat()));
+                },
+                move |traj| {
+                    store.insert_as(id, Arc::new(traj));
+                },
+            )
+            .await;
+        let _ = done_tx.send(Feed::Done(result.map_err(|e| Problem::from(e).detail)));
+    });
+    Source::Live {
+        samples,
+        feed,
+        finished: false,
+        _solve: AbortOnDropHandle::new(solve),
+    }
+}

@@ -1,0 +1,230 @@
+//! The planner's output and its summary: the contract that the CLI, the HTTP API and the
+//! streams all reuse.
+//!
+//! Samples are stored column-wise (one flat vector per quantity) rather than as a vector
+//! of per-sample structs: a 7-joint sample costs about 230 bytes and no allocation of
+//! its own, so a 100,000-sample plan stays near 23 MB. Velocities are derived from
+//! consecutive joint vectors, exactly as they are defined: `(θ_k − θ_{k−1}) / Ts`.
+//!
+//! `summary.rs` computes the figures of merit, `wire.rs` is the one declaration of the
+//! JSON body (borrowed views, documented by their own schema), `csv.rs` the CSV body.
+
+mod csv;
+mod summary;
+mod wire;
+
+pub(crate) use summary::Counters;
+pub use summary::{SteadyState, Summary};
+pub use wire::{PlanBody, SampleBody};
+
+use crate::robot::JointRange;
+use crate::robot::Unit;
+use crate::solve::Algorithm;
+use nalgebra::Vector3;
+
+/// A planned joint trajectory.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    robot: String,
+    joint_names: Vec<String>,
+    joint_units: Vec<Unit>,
+    algorithm: Algorithm,
+    seed: u64,
+    sample_interval: f64,
+    dof: usize,
+    joint_limits: Vec<JointRange>,
+    joints: Vec<f64>,
+    position: Vec<[f64; 3]>,
+    target: Vec<[f64; 3]>,
+    error: Vec<f64>,
+    velocity_limit: Vec<f64>,
+    flagged: Vec<bool>,
+    summary: Summary,
+    warnings: Vec<String>,
+}
+
+/// What the plan loop knows when it starts.
+#[derive(Debug, Clone)]
+pub(crate) struct Header {
+    pub robot: String,
+    pub joint_names: Vec<String>,
+    /// Unit of each joint's positions.
+    pub joint_units: Vec<Unit>,
+    pub algorithm: Algorithm,
+    pub seed: u64,
+    pub sample_interval: f64,
+    /// Position limits per joint, kept so that a stream of the stored plan can check
+    /// every setpoint against the robot it was planned for.
+    pub joint_limits: Vec<JointRange>,
+}
+
+impl Trajectory {
+    /// An empty trajectory with room for `samples` samples.
+    pub(crate) fn with_capacity(h: Header, samples: usize) -> Self {
+        let dof = h.joint_names.len();
+        Self {
+            robot: h.robot,
+            joint_names: h.joint_names,
+            joint_units: h.joint_units,
+            algorithm: h.algorithm,
+            seed: h.seed,
+            sample_interval: h.sample_interval,
+            dof,
+            joint_limits: h.joint_limits,
+            joints: Vec::with_capacity(samples * dof),
+            position: Vec::with_capacity(samples),
+            target: Vec::with_capacity(samples),
+            error: Vec::with_capacity(samples),
+            velocity_limit: Vec::with_capacity(samples * dof),
+            flagged: Vec::with_capacity(samples),
+            summary: Summary::default(),
+            warnings: Vec::new(),
+        }
+    }
+
+    /// Appends a sample: its joints, reached position, target, the limit in force for
+    /// the step into it, and whether it missed the error band.
+    pub(crate) fn push(
+        &mut self,
+        joints: &[f64],
+        position: Vector3<f64>,
+        target: Vector3<f64>,
+        velocity_limit: &[f64],
+        flagged: bool,
+    ) {
+        self.joints.extend_from_slice(joints);
+        self.position.push(position.into());
+        self.target.push(target.into());
+        self.error.push((target - position).norm());
+        self.velocity_limit.extend_from_slice(velocity_limit);
+        self.flagged.push(flagged);
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.error.len()
+    }
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.error.is_empty()
+    }
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+    /// Robot id.
+    pub fn robot(&self) -> &str {
+        &self.robot
+    }
+    /// Joint names, base first.
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+    /// The seed the plan used.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+    /// Algorithm.
+    pub fn algorithm(&self) -> Algorithm {
+        self.algorithm
+    }
+    /// Sample interval Ts (s).
+    pub fn sample_interval(&self) -> f64 {
+        self.sample_interval
+    }
+    /// Unit of each joint's positions.
+    pub fn joint_units(&self) -> &[Unit] {
+        &self.joint_units
+    }
+    /// Position limits per joint (rad or m) of the robot the plan is for.
+    pub fn joint_limits(&self) -> &[JointRange] {
+        &self.joint_limits
+    }
+    /// Time of sample `k` (s).
+    pub fn t(&self, k: usize) -> f64 {
+        k as f64 * self.sample_interval
+    }
+    /// Joint vector of sample `k` (rad).
+    pub fn joints(&self, k: usize) -> &[f64] {
+        &self.joints[k * self.dof..(k + 1) * self.dof]
+    }
+    /// Velocity limit in force for the step into sample `k` (rad/s per joint).
+    pub fn velocity_limit(&self, k: usize) -> &[f64] {
+        &self.velocity_limit[k * self.dof..(k + 1) * self.dof]
+    }
+    /// Velocity of joint `i` over the step into sample `k` (rad/s); 0 at sample 0.
+    pub fn velocity(&self, k: usize, i: usize) -> f64 {
+        if k == 0 {
+            0.0
+        } else {
+            (self.joints[k * self.dof + i] - self.joints[(k - 1) * self.dof + i])
+                / self.sample_interval
+        }
+    }
+    /// Reached end-effector position of sample `k` (m).
+    pub fn position(&self, k: usize) -> [f64; 3] {
+        self.position[k]
+    }
+    /// Target of sample `k` (m).
+    pub fn target(&self, k: usize) -> [f64; 3] {
+        self.target[k]
+    }
+    /// Position error of sample `k` (m).
+    pub fn error(&self, k: usize) -> f64 {
+        self.error[k]
+    }
+    /// Whether sample `k` missed the error band within the round cap.
+    pub fn flagged(&self, k: usize) -> bool {
+        self.flagged[k]
+    }
+    /// The summary.
+    pub fn summary(&self) -> &Summary {
+        &self.summary
+    }
+    /// Warnings for the user (e.g. flagged samples).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Adds a warning for the user (e.g. from a layer that could not store the plan).
+    pub fn add_warning(&mut self, warning: impl Into<String>) {
+        self.warnings.push(warning.into());
+    }
+
+    /// Bytes this trajectory holds on the heap: what a bounded plan store counts.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.joints.capacity() * size_of::<f64>()
+            + self.velocity_limit.capacity() * size_of::<f64>()
+            + self.error.capacity() * size_of::<f64>()
+            + (self.position.capacity() + self.target.capacity()) * size_of::<[f64; 3]>()
+            + self.flagged.capacity()
+            + self.joint_limits.capacity() * size_of::<JointRange>()
+            + self.joint_units.capacity() * size_of::<Unit>()
+            + self
+                .joint_names
+                .iter()
+                .map(|n| n.capacity() + size_of::<String>())
+                .sum::<usize>()
+            + self
+                .warnings
+                .iter()
+                .map(|w| w.capacity() + size_of::<String>())
+                .sum::<usize>()
+            + self.robot.capacity()
+    }
+
+    /// Whether every number in the trajectory is finite (the JSON writer must never see
+    /// NaN or infinity, which serde_json would emit as `null`).
+    pub fn is_finite(&self) -> bool {
+        self.joints.iter().all(|v| v.is_finite())
+            && self.error.iter().all(|v| v.is_finite())
+            && self.velocity_limit.iter().all(|v| v.is_finite())
+            && self
+                .position
+                .iter()
+                .chain(&self.target)
+                .flatten()
+                .all(|v| v.is_finite())
+    }
+}

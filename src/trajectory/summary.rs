@@ -1,0 +1,232 @@
+//! Figures of merit over a whole trajectory, computed once every sample is in: errors
+//! (overall and in the steady-state window), velocity ratios and violations, smoothness,
+//! flagged samples, and the solver's work.
+
+use super::Trajectory;
+use serde::Serialize;
+
+/// Figures of merit over a whole trajectory.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct Summary {
+    /// Largest position error over all samples, sample 0 included (m).
+    pub max_error: f64,
+    /// Mean position error over all samples (m).
+    pub mean_error: f64,
+    /// Error statistics over the steady-state window.
+    pub steady_state: SteadyState,
+    /// Largest `|θ̇_i| / limit_i` over all steps and joints; never above 1.
+    pub max_velocity_ratio: f64,
+    /// Steps × joints whose velocity exceeds the limit in force; always 0.
+    pub velocity_violations: u64,
+    /// Largest single-sample joint move (rad; m for a prismatic joint).
+    pub max_joint_step: f64,
+    /// RMS of `(θ̇_k − θ̇_{k−1}) / Ts` over consecutive planned steps and all joints
+    /// (rad/s², m/s² for a prismatic joint); the start from rest is not counted.
+    pub rms_joint_acceleration: f64,
+    /// Samples where the error band could not be met within the round cap.
+    pub flagged_samples: u64,
+    /// Solver rounds over all samples.
+    pub rounds: u64,
+    /// Forward-kinematics evaluations over all samples (a Jacobian counts as one).
+    pub fk_evaluations: u64,
+    /// Wall time of the solve (ms): the one field that differs between identical runs.
+    pub solve_ms: f64,
+}
+
+/// Error statistics from `from_t` to the end.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct SteadyState {
+    /// Start of the window (s).
+    pub from_t: f64,
+    /// Samples in the window.
+    pub samples: u64,
+    /// Largest position error in the window (m).
+    pub max_error: f64,
+    /// Mean of `|p_d − p|` per axis X, Y, Z (m).
+    pub mean_abs_xyz: [f64; 3],
+    /// Standard deviation of `p_d − p` per axis X, Y, Z (m).
+    pub std_xyz: [f64; 3],
+}
+
+/// Totals the plan loop keeps while it runs.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Counters {
+    pub rounds: u64,
+    pub fk_evaluations: u64,
+    pub solve_ms: f64,
+}
+
+impl Trajectory {
+    /// Computes the summary and warnings once every sample is in.
+    pub(crate) fn finish(&mut self, steady_from: f64, c: Counters) {
+        let n = self.len();
+        let ts = self.sample_interval;
+        let mut s = Summary {
+            rounds: c.rounds,
+            fk_evaluations: c.fk_evaluations,
+            solve_ms: c.solve_ms,
+            ..Summary::default()
+        };
+        s.max_error = self.error.iter().copied().fold(0.0, f64::max);
+        s.mean_error = self.error.iter().sum::<f64>() / n.max(1) as f64;
+        let (mut acc2, mut acc_n) = (0.0, 0u64);
+        for k in 1..n {
+            for i in 0..self.dof {
+                let v = self.velocity(k, i);
+                let ratio = v.abs() / self.velocity_limit(k)[i];
+                s.max_velocity_ratio = s.max_velocity_ratio.max(ratio);
+                s.velocity_violations += u64::from(ratio > 1.0);
+                s.max_joint_step = s.max_joint_step.max((v * ts).abs());
+                if k >= 2 {
+                    let a = (v - self.velocity(k - 1, i)) / ts;
+                    acc2 += a * a;
+                    acc_n += 1;
+                }
+            }
+        }
+        s.rms_joint_acceleration = if acc_n > 0 {
+            (acc2 / acc_n as f64).sqrt()
+        } else {
+            0.0
+        };
+        s.flagged_samples = self.flagged.iter().filter(|&&f| f).count() as u64;
+        s.steady_state = self.steady_state(steady_from);
+        if s.flagged_samples > 0 {
+            let first = self.flagged.iter().position(|&f| f).unwrap_or(0);
+            self.warnings.push(format!(
+                "{} of {} samples could not reach the error band within the velocity limits and round cap \
+                 (first at t = {} s); their best reachable joints were taken, no limit was broken",
+                s.flagged_samples,
+                n,
+                self.t(first)
+            ));
+        }
+        self.summary = s;
+    }
+
+    fn steady_state(&self, from_t: f64) -> SteadyState {
+        let first = ((from_t / self.sample_interval) - 1e-9).ceil().max(0.0) as usize;
+        let window = first.min(self.len())..self.len();
+        let m = window.len();
+        let mut st = SteadyState {
+            from_t,
+            samples: m as u64,
+            ..SteadyState::default()
+        };
+        if m == 0 {
+            return st;
+        }
+        let mut mean = [0.0; 3];
+        for k in window.clone() {
+            st.max_error = st.max_error.max(self.error[k]);
+            for (ax, mean_ax) in mean.iter_mut().enumerate() {
+                let d = self.target[k][ax] - self.position[k][ax];
+                st.mean_abs_xyz[ax] += d.abs();
+                *mean_ax += d;
+            }
+        }
+        for (abs_ax, mean_ax) in st.mean_abs_xyz.iter_mut().zip(mean.iter_mut()) {
+            *abs_ax /= m as f64;
+            *mean_ax /= m as f64;
+        }
+        for k in window {
+            for (ax, mean_ax) in mean.iter().enumerate() {
+                let d = self.target[k][ax] - self.position[k][ax] - mean_ax;
+                st.std_xyz[ax] += d * d;
+            }
+        }
+        for v in &mut st.std_xyz {
+            *v = (*v / m as f64).sqrt();
+        }
+        st
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::{JointRange, Unit};
+    use crate::solve::Algorithm;
+    use crate::trajectory::Header;
+    use nalgebra::Vector3;
+
+    /// One joint moving 0, 0.1, 0.3, 0.3 rad at Ts = 0.1 s under a 2 rad/s limit, the
+    /// target 1 mm off in x from sample 2 on, sample 3 flagged.
+    fn trajectory() -> Trajectory {
+        let mut t = Trajectory::with_capacity(
+            Header {
+                robot: "r".into(),
+                joint_names: vec!["j".into()],
+                joint_units: vec![Unit::Rad],
+                algorithm: Algorithm::Bas,
+                seed: 1,
+                sample_interval: 0.1,
+                joint_limits: vec![JointRange {
+                    min: -1.0,
+                    max: 1.0,
+                }],
+            },
+            4,
+        );
+        for (k, q) in [0.0, 0.1, 0.3, 0.3].into_iter().enumerate() {
+            let off = if k >= 2 { 1e-3 } else { 0.0 };
+            let p = Vector3::new(q, 0.0, 0.0);
+            t.push(&[q], p, p + Vector3::new(off, 0.0, 0.0), &[2.0], k == 3);
+        }
+        t.finish(
+            0.2,
+            Counters {
+                rounds: 5,
+                fk_evaluations: 40,
+                solve_ms: 0.5,
+            },
+        );
+        t
+    }
+
+    #[test]
+    fn the_summary_is_computed_from_the_samples() {
+        let t = trajectory();
+        let s = t.summary();
+        assert_eq!((s.rounds, s.fk_evaluations, s.solve_ms), (5, 40, 0.5));
+        assert!((s.max_error - 1e-3).abs() < 1e-15);
+        assert!((s.mean_error - 0.5e-3).abs() < 1e-15);
+        // Velocities 1, 2, 0 rad/s: the largest is the limit itself.
+        assert!((s.max_velocity_ratio - 1.0).abs() < 1e-12);
+        assert_eq!(s.velocity_violations, 0);
+        assert!((s.max_joint_step - 0.2).abs() < 1e-15);
+        // Accelerations (2 − 1)/0.1 = 10 and (0 − 2)/0.1 = −20.
+        let rms = ((100.0 + 400.0) / 2.0f64).sqrt();
+        assert!((s.rms_joint_acceleration - rms).abs() < 1e-9);
+        assert_eq!(s.flagged_samples, 1);
+        assert_eq!(s.steady_state.samples, 2);
+        assert!((s.steady_state.mean_abs_xyz[0] - 1e-3).abs() < 1e-15);
+        assert_eq!(s.steady_state.std_xyz, [0.0; 3]);
+        assert!(
+            t.warnings()[0].starts_with("1 of 4 samples"),
+            "{:?}",
+            t.warnings()
+        );
+    }
+
+    #[test]
+    fn csv_has_a_row_per_sample_and_json_every_field() {
+        let t = trajectory();
+        let mut csv = Vec::new();
+        t.write_csv(&mut csv).expect("csv");
+        let csv = String::from_utf8(csv).expect("utf-8");
+        assert_eq!(csv.lines().count(), 5);
+        assert!(csv.starts_with("t,q1,x,y,z,error\n0,0,0,0,0,0\n"), "{csv}");
+        let v = serde_json::to_value(t.body(Some("abc"))).expect("json");
+        assert_eq!(v["id"], "abc");
+        assert_eq!(v["algorithm"], "bas");
+        assert_eq!(v["joint_units"], serde_json::json!(["rad"]));
+        assert_eq!(
+            v["samples"][2]["velocities"],
+            serde_json::json!([(0.3 - 0.1) / 0.1])
+        );
+        assert!(t.is_finite() && t.heap_bytes() > 4 * 8);
+    }
+}

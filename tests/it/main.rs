@@ -1,0 +1,20 @@
+//! Every integration test in one crate, so the library is linked once rather than once
+//! per file: the planner checked by an independent oracle, the paper's cases, golden
+//! trajectories, the HTTP API and the streams over a real socket, robots and URDF, the
+//! OpenAPI document, the command line, the binary's start and stop, the module layering,
+//! and the dashboard in headless Chromium.
+
+mod cli;
+mod comparison;
+mod dashboard;
+mod golden;
+mod http_api;
+mod kinematics;
+mod layering;
+mod openapi;
+mod paper_cases;
+mod planner;
+mod robots;
+mod serve_binary;
+mod streams;
+mod support;

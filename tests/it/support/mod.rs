@@ -1,0 +1,9 @@
+//! What the integration tests share: requests and plans through the library, the
+//! independent oracle that checks them, a server on a free loopback port, and clients for
+//! its API and its streams.
+
+pub mod api;
+pub mod oracle;
+pub mod requests;
+pub mod server;
+pub mod stream_client;

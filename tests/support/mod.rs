@@ -1,5 +1,0 @@
-//! Helpers for the HTTP tests.
-
-pub mod api;
-pub mod server;
-pub mod stream_client;
