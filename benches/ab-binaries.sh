@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Compares two basplan binaries on the same request, alternating plans so that both see
-# the same machine load: the median of each one's own `solve_ms` and their ratio.
+# the same machine load: the median of each one's own `solve_ms` and their ratio; then
+# whether the two plan the same trajectory (every sample's joints, to the bit).
 # Usage: benches/ab-binaries.sh OLD_BINARY NEW_BINARY [REQUEST] [ROUNDS]
 # (e.g. OLD built from an earlier commit in a second clone, NEW = target/release/basplan).
 set -euo pipefail
@@ -20,3 +21,13 @@ for line in sys.stdin:
 o, n = statistics.median(ms["old"]), statistics.median(ms["new"])
 k = len(ms["old"])
 print(f"old {o:.3f} ms  new {n:.3f} ms  new/old {n / o:.3f}  ({k} plans each)")'
+same=$(python3 - "$old" "$new" "$req" <<'PY'
+import json, subprocess, sys
+old, new, req = sys.argv[1:]
+def joints(binary):
+    plan = json.loads(subprocess.run([binary, "plan", req], check=True, capture_output=True).stdout)
+    return [s["joints"] for s in plan["samples"]]
+print("identical" if joints(old) == joints(new) else "different")
+PY
+)
+echo "trajectories (every sample's joints): $same"

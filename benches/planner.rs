@@ -94,7 +94,9 @@ fn side_by_side_report() {
         ed.push(r.summary().steady_state.max_error);
     }
     let (mb, md) = (median(tb), median(td));
-    println!("== paper case 2 (iiwa 7 circle, 151 samples), {runs} runs each, one thread ==");
+    println!(
+        "== paper case 2 (iiwa 7 circle, 151 samples), {runs} runs each, one thread: BAS seeds 0..{runs}; DLS is deterministic, {runs} runs of one task =="
+    );
     println!(
         "BAS  median {mb:.3} ms/plan  steady-state max error median {:.2e} m (worst {:.2e})  FK evals median {:.0}",
         median(eb.clone()),

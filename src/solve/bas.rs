@@ -217,7 +217,7 @@ impl SampleSolver for Bas {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::testing::{assert_rounds_converge_inside_the_box, settings};
+    use crate::solve::testing::{assert_rounds_converge_inside_the_box, refused, settings};
     use crate::solve::{Objective, SolverSettings};
     use serde_json::json;
 
@@ -255,14 +255,12 @@ mod tests {
 
     #[test]
     fn parameters_are_validated_against_their_ranges() {
-        let mut p = Problems::default();
         let r = BasRequest {
             c1: Some(0.0),
             c2: Some(2e3),
             explorations: Some(0),
         };
-        assert!(r.validate(&mut p, &Limits::default()).is_none());
-        let e = p.finish().expect_err("three errors");
+        let e = refused(|p, l| r.validate(p, l));
         let pointers: Vec<&str> = e.errors.iter().map(|e| e.pointer.as_str()).collect();
         assert_eq!(pointers, ["/c1", "/c2", "/explorations"]);
     }

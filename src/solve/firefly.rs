@@ -147,7 +147,7 @@ impl Generation for Firefly {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::testing::{assert_rounds_converge_inside_the_box, settings};
+    use crate::solve::testing::{assert_rounds_converge_inside_the_box, refused, settings};
     use serde_json::json;
 
     #[test]
@@ -157,13 +157,11 @@ mod tests {
 
     #[test]
     fn a_population_needs_two_fireflies() {
-        let mut p = Problems::default();
         let r = FireflyRequest {
             population: Some(1),
             ..FireflyRequest::default()
         };
-        assert!(r.validate(&mut p, &Limits::default()).is_none());
-        let e = p.finish().expect_err("error");
+        let e = refused(|p, l| r.validate(p, l));
         assert_eq!(e.errors[0].pointer, "/population");
         assert!(e.errors[0].message.contains("[2, 1000]"), "{e}");
     }

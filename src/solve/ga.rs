@@ -201,7 +201,7 @@ impl Generation for Ga {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::testing::{assert_rounds_converge_inside_the_box, settings};
+    use crate::solve::testing::{assert_rounds_converge_inside_the_box, refused, settings};
     use serde_json::json;
 
     #[test]
@@ -211,14 +211,12 @@ mod tests {
 
     #[test]
     fn the_elite_must_leave_room_for_children() {
-        let mut p = Problems::default();
         let r = GaRequest {
             population: Some(10),
             elite: Some(10),
             ..GaRequest::default()
         };
-        assert!(r.validate(&mut p, &Limits::default()).is_none());
-        let e = p.finish().expect_err("elite too large");
+        let e = refused(|p, l| r.validate(p, l));
         assert_eq!(e.errors[0].pointer, "/elite");
         assert!(e.errors[0].message.contains("[0, 9]"), "{e}");
     }

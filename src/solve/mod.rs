@@ -92,6 +92,16 @@ pub(crate) mod testing {
     use crate::RobotLibrary;
     use crate::validation::Limits;
 
+    /// The errors of a validation that must fail (every field it refused, relative to the
+    /// solver object).
+    pub(crate) fn refused<T>(
+        validate: impl FnOnce(&mut crate::validation::Problems, &Limits) -> Option<T>,
+    ) -> crate::ValidationError {
+        let mut p = crate::validation::Problems::default();
+        assert!(validate(&mut p, &Limits::default()).is_none(), "accepted");
+        p.finish().expect_err("refused with errors")
+    }
+
     /// The settings `solver` (a solver object) validates into.
     pub(crate) fn settings(solver: serde_json::Value) -> SolverSettings {
         let request = SolverRequest::from_object(&solver).expect("solver object");

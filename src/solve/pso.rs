@@ -184,7 +184,7 @@ impl Generation for Pso {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::testing::{assert_rounds_converge_inside_the_box, settings};
+    use crate::solve::testing::{assert_rounds_converge_inside_the_box, refused, settings};
     use serde_json::json;
 
     #[test]
@@ -194,14 +194,12 @@ mod tests {
 
     #[test]
     fn the_velocity_clamp_must_be_positive() {
-        let mut p = Problems::default();
         let r = PsoRequest {
             max_velocity: Some(0.0),
             ..PsoRequest::default()
         };
-        assert!(r.validate(&mut p, &Limits::default()).is_none());
         assert_eq!(
-            p.finish().expect_err("error").errors[0].pointer,
+            refused(|p, l| r.validate(p, l)).errors[0].pointer,
             "/max_velocity"
         );
     }

@@ -132,7 +132,7 @@ impl Generation for Qpso {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::testing::{assert_rounds_converge_inside_the_box, settings};
+    use crate::solve::testing::{assert_rounds_converge_inside_the_box, refused, settings};
     use serde_json::json;
 
     #[test]
@@ -142,14 +142,12 @@ mod tests {
 
     #[test]
     fn the_contraction_must_be_positive() {
-        let mut p = Problems::default();
         let r = QpsoRequest {
             contraction: Some(0.0),
             ..QpsoRequest::default()
         };
-        assert!(r.validate(&mut p, &Limits::default()).is_none());
         assert_eq!(
-            p.finish().expect_err("error").errors[0].pointer,
+            refused(|p, l| r.validate(p, l)).errors[0].pointer,
             "/contraction"
         );
     }
