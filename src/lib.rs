@@ -10,6 +10,7 @@ pub mod compare;
 #[cfg(feature = "server")]
 pub mod http;
 pub mod kinematics;
+pub mod motion;
 mod names;
 pub mod plan;
 pub mod robot;

@@ -221,17 +221,22 @@ function jointSeries(names, units) {
   };
 }
 
-function renderVelocity(plan) {
+// One joint's velocity or acceleration over the samples, with its ±limit: the velocity
+// limit in force at each sample, or the acceleration limit the executable motion keeps.
+function renderJointRate(plan) {
   const i = Number($("velocity-joint").value || 0);
   const unit = jointSeries(plan.joint_names, plan.joint_units).units[i];
   const t = plan.samples.map((s) => s.t);
-  const v = plan.samples.map((s) => s.velocities[i]);
-  const lim = plan.samples.map((s) => s.velocity_limit[i]);
-  chart("chart-velocity", [
-    { label: `${plan.joint_names[i]} velocity`, stroke: COLORS[0] },
+  const limits = (id, values, lim, what, per) => chart(id, [
+    { label: `${plan.joint_names[i]} ${what}`, stroke: COLORS[0] },
     { label: "+limit", stroke: "#d1242f", dash: [6, 4] },
     { label: "−limit", stroke: "#d1242f", dash: [6, 4] },
-  ], [t, v, lim, lim.map((x) => -x)], null, `${unit}/s`);
+  ], [t, values, lim, lim.map((x) => -x)], null, `${unit}/${per}`);
+  limits("chart-velocity", plan.samples.map((s) => s.velocities[i]),
+    plan.samples.map((s) => s.velocity_limit[i]), "velocity", "s");
+  const a = plan.motion.max_accelerations[i];
+  limits("chart-acceleration", plan.samples.map((s) => s.accelerations[i]),
+    plan.samples.map(() => a), "acceleration", "s²");
 }
 
 function render(plan) {
@@ -251,7 +256,7 @@ function render(plan) {
     [t].concat(plan.joint_names.map((_, i) => plan.samples.map((s) => s.joints[i]))), null, joints.axis);
   const sel = $("velocity-joint");
   sel.replaceChildren(...plan.joint_names.map((n, i) => new Option(n, String(i))));
-  renderVelocity(plan);
+  renderJointRate(plan);
   $("stream-stored").disabled = !plan.id;
 }
 
@@ -371,7 +376,7 @@ $("token").addEventListener("change", () => localStorage.setItem("basplan-token"
 $("preset").addEventListener("change", () => { $("request").value = state.presets[$("preset").value]; });
 $("plan").addEventListener("click", planRequest);
 $("refresh").addEventListener("click", refreshPlans);
-$("velocity-joint").addEventListener("change", () => state.plan && renderVelocity(state.plan));
+$("velocity-joint").addEventListener("change", () => state.plan && renderJointRate(state.plan));
 $("stream-stored").addEventListener("click", () => startStream("stored"));
 $("stream-live").addEventListener("click", () => startStream("live"));
 $("stream-stop").addEventListener("click", () => state.live && state.live.controller.abort());

@@ -37,16 +37,24 @@ pub(crate) enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Plan a trajectory from a request file (JSON) and write the trajectory JSON.
+    /// Plan a trajectory from a request file (JSON) and write it: the plan's JSON (as
+    /// `POST /v1/plans` answers), its CSV, or a ROS 2 JointTrajectory.
     Plan {
         /// The plan request (see examples/); `-` reads standard input.
         request: PathBuf,
         /// Write the trajectory here instead of standard output.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Print only the summary, not every sample.
-        #[arg(long)]
+        /// Print only the summary, not every sample (JSON).
+        #[arg(long, conflicts_with_all = ["format", "interval"])]
         summary: bool,
+        /// What to write.
+        #[arg(long, value_enum, default_value_t = PlanFormat::Json)]
+        format: PlanFormat,
+        /// `joint-trajectory`: time between points (s), 0.001 to 10; default the plan's
+        /// sample interval.
+        #[arg(long)]
+        interval: Option<f64>,
     },
     /// List the robots (built-in and `--robots-dir`) as JSON.
     Robots,
@@ -54,6 +62,18 @@ pub(crate) enum Command {
     /// equal budget (Table 1), to an equal precision (Table 2), and BAS parameter sweeps
     /// (Figs. 4–6). Prints Markdown tables; `--json` writes every run and row.
     Compare(CompareArgs),
+}
+
+/// What `plan` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum PlanFormat {
+    /// The plan as JSON, as `POST /v1/plans` answers it.
+    Json,
+    /// One row per sample, as `Accept: text/csv` gets it.
+    Csv,
+    /// The executable motion as a ROS 2 `trajectory_msgs/JointTrajectory` (JSON), as
+    /// `GET /v1/plans/{id}/joint_trajectory` answers it.
+    JointTrajectory,
 }
 
 /// The server's defaults, which the flags show and fall back to.

@@ -7,10 +7,11 @@ mod markdown;
 
 pub(crate) use args::Cli;
 
-use args::{Command, LogFormat, ServeArgs};
+use args::{Command, LogFormat, PlanFormat, ServeArgs};
 use basplan::compare::CompareError;
 use basplan::http;
 use basplan::robot::LibraryError;
+use basplan::setpoints::{JointTrajectoryError, joint_trajectory};
 use basplan::{Limits, PlanError, PlanRequest, RobotLibrary, ValidationError};
 use std::io::{IsTerminal as _, Write};
 use std::path::{Path, PathBuf};
@@ -89,7 +90,21 @@ pub(crate) fn run(cli: Cli) -> Result<(), CliError> {
             request,
             out,
             summary,
+            format,
+            interval,
         } => {
+            if interval.is_some() && format != PlanFormat::JointTrajectory {
+                return Err(CliError::Usage(
+                    "--interval applies to --format joint-trajectory only".into(),
+                ));
+            }
+            if let Some(i) = interval
+                && !(0.001..=10.0).contains(&i)
+            {
+                return Err(CliError::Usage(format!(
+                    "--interval must be within [0.001, 10] s, got {i}"
+                )));
+            }
             let req = read_request(&request)?;
             let task = req.validate(&library, &Limits::default())?;
             let traj = basplan::plan(&task, &AtomicBool::new(false))?;
@@ -101,10 +116,21 @@ pub(crate) fn run(cli: Cli) -> Result<(), CliError> {
             for w in traj.warnings() {
                 eprintln!("warning: {w}");
             }
-            if summary {
-                write_json(out, traj.summary())
-            } else {
-                write_json(out, &traj.body(None))
+            match format {
+                _ if summary => write_json(out, traj.summary()),
+                PlanFormat::Json => write_json(out, &traj.body(None)),
+                PlanFormat::Csv => {
+                    let mut bytes = Vec::new();
+                    traj.write_csv(&mut bytes).map_err(io_error("csv"))?;
+                    write_text(out, &String::from_utf8_lossy(&bytes))
+                }
+                PlanFormat::JointTrajectory => {
+                    let message = joint_trajectory(&traj, interval).map_err(|e| match e {
+                        JointTrajectoryError::TooLong { .. } => CliError::Usage(e.to_string()),
+                        JointTrajectoryError::Fault(f) => CliError::Internal(f.to_string()),
+                    })?;
+                    write_json(out, &message)
+                }
             }
         }
     }

@@ -103,3 +103,20 @@ fn require_json(headers: &axum::http::HeaderMap) -> Result<(), Problem> {
         )))
     }
 }
+
+/// A query string as `T`, with the failing parameter named (`/query/<name>`).
+pub(crate) fn query<T: serde::de::DeserializeOwned>(
+    raw: Option<&str>,
+) -> Result<T, ValidationError> {
+    let de =
+        serde_urlencoded::Deserializer::new(form_urlencoded::parse(raw.unwrap_or("").as_bytes()));
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let pointer = if path == "." {
+            "/query".to_owned()
+        } else {
+            format!("/query/{path}")
+        };
+        ValidationError::one(pointer, e.into_inner().to_string())
+    })
+}

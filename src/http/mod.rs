@@ -172,6 +172,7 @@ fn routes(
             routes::plans::list_plans
         ))
         .routes(routes!(routes::plans::get_plan))
+        .routes(routes!(routes::plans::get_joint_trajectory))
         .routes(routes!(routes::streams::stream_plan))
         .routes(routes!(routes::streams::stream_plan_ws))
         .routes(routes!(routes::streams::create_stream))

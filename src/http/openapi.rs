@@ -7,7 +7,7 @@
 use super::problem::{PROBLEM_JSON, Problem, ProblemType};
 use super::stream::event::Event;
 use crate::setpoints::Setpoint;
-use crate::trajectory::{PlanBody, SampleBody, SteadyState, Summary};
+use crate::trajectory::{MotionBody, PlanBody, SampleBody, SteadyState, Summary};
 use crate::validation::{Documented, Limits};
 use std::collections::BTreeMap;
 use utoipa::openapi::schema::Schema;
@@ -31,7 +31,7 @@ use utoipa::{IntoResponses, Modify, OpenApi};
         (name = "robots", description = "The robot library"),
         (name = "operations", description = "Health, readiness and metrics")
     ),
-    components(schemas(Problem, ProblemType, PlanBody, SampleBody, Summary, SteadyState, Event, Setpoint)),
+    components(schemas(Problem, ProblemType, PlanBody, SampleBody, MotionBody, Summary, SteadyState, Event, Setpoint)),
     modifiers(&BearerScheme, &ProblemTypes)
 )]
 pub struct ApiDoc;
@@ -205,6 +205,22 @@ impl IntoResponses for ReadPlanErrors {
             UNAUTHORIZED,
             (404, "No plan has this id, or it was evicted"),
             (406, "Accept allows neither application/json nor text/csv"),
+        ])
+    }
+}
+
+/// Errors of `GET /v1/plans/{id}/joint_trajectory`.
+pub struct JointTrajectoryErrors;
+
+impl IntoResponses for JointTrajectoryErrors {
+    fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
+        problems(&[
+            UNAUTHORIZED,
+            (404, "No plan has this id, or it was evicted"),
+            (
+                422,
+                "A query parameter is malformed or out of range, or the trajectory would hold too many points",
+            ),
         ])
     }
 }

@@ -3,7 +3,7 @@
 //! or in radians, as ROS packages do (`min_rad`, …), so that a published number is copied
 //! exactly; everything after validation is in radians.
 
-use super::{Joint, JointKind, MAX_JOINTS, Robot};
+use super::{Joint, JointKind, MAX_JOINTS, Robot, defaulted_warning, dynamics};
 use crate::kinematics::{Chain, DhChain, DhLink, SerialChainBuilder};
 use crate::validation::{Problems, ValidationError};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -14,6 +14,10 @@ use std::collections::BTreeMap;
 pub(super) const MAX_LINK_M: f64 = 100.0;
 /// Fastest joint speed accepted (deg/s).
 const MAX_SPEED_DEG_S: f64 = 36_000.0;
+/// Largest acceleration (deg/s²) and jerk (deg/s³) accepted: the ranges of
+/// [`dynamics`] in degrees.
+const MAX_ACCELERATION_DEG_S2: f64 = dynamics::ACCELERATION.hi * 180.0 / std::f64::consts::PI;
+const MAX_JERK_DEG_S3: f64 = dynamics::JERK.hi * 180.0 / std::f64::consts::PI;
 /// Widest joint range accepted (deg): a hundred turns.
 const MAX_ANGLE_DEG: f64 = 36_000.0;
 
@@ -103,6 +107,18 @@ pub struct JointDescription {
     /// Maximum speed (rad/s), instead of `max_speed_deg_s`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_speed_rad_s: Option<f64>,
+    /// Maximum acceleration (deg/s²); absent: the conservative default, with a warning.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_acceleration_deg_s2: Option<f64>,
+    /// Maximum acceleration (rad/s²), instead of `max_acceleration_deg_s2`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_acceleration_rad_s2: Option<f64>,
+    /// Maximum jerk (deg/s³); absent: the conservative default, with a warning.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_jerk_deg_s3: Option<f64>,
+    /// Maximum jerk (rad/s³), instead of `max_jerk_deg_s3`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_jerk_rad_s3: Option<f64>,
 }
 
 /// One quantity a file may give in degrees or in radians: each unit's field and value.
@@ -151,6 +167,23 @@ fn degrees_or_radians(
     }
 }
 
+/// A limit that must be positive when given, in degrees or radians: `Some(None)` when
+/// neither is given (the default applies), `None` (recorded) when it is invalid.
+fn positive_or_default(
+    p: &mut Problems,
+    at: &dyn Fn(&str) -> String,
+    q: &DegOrRad,
+    max_deg: f64,
+) -> Option<Option<f64>> {
+    match degrees_or_radians(p, at, q, max_deg)? {
+        Some(v) if v <= 0.0 => {
+            p.push(at(q.field()), "must be > 0");
+            None
+        }
+        v => Some(v),
+    }
+}
+
 impl RobotDescription {
     /// Checks every field and builds the robot; errors point into this description.
     pub fn validate(&self) -> Result<Robot, ValidationError> {
@@ -195,12 +228,14 @@ impl RobotDescription {
             .flange_m
             .and_then(|f| p.point("/flange_m", f, MAX_LINK_M))
             .map(Vector3::from);
-        let joints = self.validate_joints(&mut p);
+        let mut defaulted = Vec::new();
+        let joints = self.validate_joints(&mut p, &mut defaulted);
         let home = self.validate_home(&mut p, &joints);
         p.finish()?;
         Ok(Robot {
             id: self.id.clone(),
             name: self.name.clone(),
+            warnings: defaulted_warning(&joints, &defaulted).into_iter().collect(),
             joints,
             chain: chain(self.convention, &rows, flange),
             home,
@@ -208,7 +243,9 @@ impl RobotDescription {
         })
     }
 
-    fn validate_joints(&self, p: &mut Problems) -> Vec<Joint> {
+    /// The joints, each limit in radians; the names of joints that declare no
+    /// acceleration or jerk limit (and take the defaults) go to `defaulted`.
+    fn validate_joints<'a>(&'a self, p: &mut Problems, defaulted: &mut Vec<&'a str>) -> Vec<Joint> {
         let mut joints = Vec::with_capacity(self.joints.len());
         for (i, j) in self.joints.iter().enumerate() {
             let at = |f: &str| format!("/joints/{i}/{f}");
@@ -230,9 +267,20 @@ impl RobotDescription {
                 deg: ("max_speed_deg_s", j.max_speed_deg_s),
                 rad: ("max_speed_rad_s", j.max_speed_rad_s),
             };
+            let max_acceleration = DegOrRad {
+                deg: ("max_acceleration_deg_s2", j.max_acceleration_deg_s2),
+                rad: ("max_acceleration_rad_s2", j.max_acceleration_rad_s2),
+            };
+            let max_jerk = DegOrRad {
+                deg: ("max_jerk_deg_s3", j.max_jerk_deg_s3),
+                rad: ("max_jerk_rad_s3", j.max_jerk_rad_s3),
+            };
             let lo = degrees_or_radians(p, &at, &min, MAX_ANGLE_DEG);
             let hi = degrees_or_radians(p, &at, &max, MAX_ANGLE_DEG);
             let speed = degrees_or_radians(p, &at, &max_speed, MAX_SPEED_DEG_S);
+            let acceleration =
+                positive_or_default(p, &at, &max_acceleration, MAX_ACCELERATION_DEG_S2);
+            let jerk = positive_or_default(p, &at, &max_jerk, MAX_JERK_DEG_S3);
             let (lo, hi) = match (lo, hi) {
                 (Some(Some(lo)), Some(Some(hi))) => (lo, hi),
                 (Some(None), _) | (_, Some(None)) => {
@@ -256,12 +304,21 @@ impl RobotDescription {
                 Some(s) => s,
                 None => continue,
             };
+            let (Some(acceleration), Some(jerk)) = (acceleration, jerk) else {
+                continue;
+            };
+            if acceleration.is_none() || jerk.is_none() {
+                defaulted.push(&j.name);
+            }
+            let (default_acceleration, default_jerk) = dynamics::defaults(JointKind::Revolute);
             joints.push(Joint {
                 name: j.name.clone(),
                 kind: JointKind::Revolute,
                 min: lo,
                 max: hi,
                 max_speed: speed,
+                max_acceleration: acceleration.unwrap_or(default_acceleration),
+                max_jerk: jerk.unwrap_or(default_jerk),
             });
         }
         joints

@@ -7,7 +7,7 @@
 //! or a bare URDF document (`.urdf`, root to the only leaf). A URDF robot's id is its
 //! file name without the extension.
 
-use super::{Robot, RobotDescription, UrdfRobot};
+use super::{JointLimitsFile, Robot, RobotDescription, UrdfRobot};
 use crate::ValidationError;
 use std::path::Path;
 use std::sync::Arc;
@@ -66,6 +66,14 @@ pub enum LibraryError {
         /// Every problem, by pointer into the file.
         source: ValidationError,
     },
+    /// A `joint_limits.yaml` beside it is not of that shape.
+    #[error("{file}: {message}")]
+    Yaml {
+        /// The file.
+        file: String,
+        /// The parser's message.
+        message: String,
+    },
     /// Its id is taken by a robot loaded earlier.
     #[error("{file}: a robot with id '{id}' is already loaded")]
     Duplicate {
@@ -84,25 +92,31 @@ pub enum LibraryError {
     },
 }
 
-/// A robot from one file's text; the error names the file and the field.
-fn parse(file: &str, text: &str) -> Result<Robot, LibraryError> {
+/// A robot from one file's text, with the `joint_limits.yaml` beside it if any; the
+/// error names the file and the field.
+fn parse(file: &str, text: &str, limits: Option<JointLimitsFile>) -> Result<Robot, LibraryError> {
     let stem = file.rsplit_once('.').map_or(file, |(s, _)| s);
     let shape = |source| LibraryError::Shape {
         file: file.to_owned(),
         source,
     };
+    let beside = limits.map(|l| l.joint_limits);
     let robot = if file.ends_with(".urdf") {
         let urdf = UrdfRobot {
             urdf: text.to_owned(),
             base_link: None,
             tip_link: None,
             tip_offset: None,
+            joint_limits: beside,
         };
         urdf.validate_as(Some(stem))
     } else {
         let value: serde_json::Value = serde_json::from_str(text).map_err(shape)?;
         if UrdfRobot::describes(&value) {
-            let urdf: UrdfRobot = serde_json::from_value(value).map_err(shape)?;
+            let mut urdf: UrdfRobot = serde_json::from_value(value).map_err(shape)?;
+            if urdf.joint_limits.is_none() {
+                urdf.joint_limits = beside;
+            }
             urdf.validate_as(Some(stem))
         } else {
             let desc: RobotDescription = serde_json::from_value(value).map_err(shape)?;
@@ -115,6 +129,29 @@ fn parse(file: &str, text: &str) -> Result<Robot, LibraryError> {
     })
 }
 
+/// The `<stem>.joint_limits.yaml` (or `.yml`) beside a robot file, parsed, if there is
+/// one.
+fn joint_limits_beside(robot_file: &Path) -> Result<Option<JointLimitsFile>, LibraryError> {
+    for ext in ["joint_limits.yaml", "joint_limits.yml"] {
+        let path = robot_file.with_extension(ext);
+        if !path.is_file() {
+            continue;
+        }
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|source| LibraryError::Unreadable {
+            path: shown.clone(),
+            source,
+        })?;
+        return JointLimitsFile::from_yaml(&text)
+            .map(Some)
+            .map_err(|e| LibraryError::Yaml {
+                file: shown,
+                message: e.to_string(),
+            });
+    }
+    Ok(None)
+}
+
 impl RobotLibrary {
     /// The built-in robots. The files are part of the source tree and a test parses each,
     /// so a failure here is a build defect, reported with the file name.
@@ -123,14 +160,15 @@ impl RobotLibrary {
             robots: Vec::with_capacity(BUILT_IN.len()),
         };
         for (file, text) in BUILT_IN {
-            lib.add(file, parse(&format!("robots/{file}"), text)?)?;
+            lib.add(file, parse(&format!("robots/{file}"), text, None)?)?;
         }
         Ok(lib)
     }
 
-    /// Adds every `.json` and `.urdf` file of `dir`, in file-name order. An unreadable or
-    /// invalid file, or an id already known, is an error naming the file: a service must
-    /// not start with fewer robots than its operator asked for.
+    /// Adds every `.json` and `.urdf` file of `dir`, in file-name order; a URDF robot's
+    /// `<name>.joint_limits.yaml` beside it gives its acceleration and jerk limits. An
+    /// unreadable or invalid file, or an id already known, is an error naming the file:
+    /// a service must not start with fewer robots than its operator asked for.
     pub fn with_dir(mut self, dir: &Path) -> Result<Self, LibraryError> {
         let unreadable = |path: &Path, source| LibraryError::Unreadable {
             path: path.display().to_string(),
@@ -151,7 +189,8 @@ impl RobotLibrary {
                 || path.display().to_string(),
                 |n| n.to_string_lossy().into_owned(),
             );
-            let robot = parse(&name, &text).map_err(|e| LibraryError::InFolder {
+            let limits = joint_limits_beside(&path)?;
+            let robot = parse(&name, &text, limits).map_err(|e| LibraryError::InFolder {
                 dir: dir.display().to_string(),
                 source: Box::new(e),
             })?;
@@ -205,13 +244,20 @@ mod tests {
             ]
         );
         for r in lib.iter() {
-            for topic in ["kinematics", "position_limits", "max_speeds", "home"] {
+            for topic in [
+                "kinematics",
+                "position_limits",
+                "max_speeds",
+                "max_accelerations_and_jerks",
+                "home",
+            ] {
                 assert!(
                     r.sources().get(topic).is_some_and(|s| !s.is_empty()),
                     "{} lacks a source for {topic}",
                     r.id()
                 );
             }
+            assert!(r.warnings().is_empty(), "{}: {:?}", r.id(), r.warnings());
         }
     }
 }

@@ -7,11 +7,16 @@
 //! that and never re-checks.
 
 mod description;
+mod dynamics;
 mod library;
 mod urdf;
 
 pub use crate::kinematics::{JointKind, MAX_JOINTS, Unit};
 pub use description::{DhConvention, DhRow, JointDescription, RobotDescription};
+pub use dynamics::{
+    DEFAULT_ACCELERATION_M_S2, DEFAULT_ACCELERATION_RAD_S2, DEFAULT_JERK_M_S3, DEFAULT_JERK_RAD_S3,
+    JointLimitEntry, JointLimitsFile,
+};
 pub use library::{LibraryError, RobotLibrary};
 pub use urdf::UrdfRobot;
 
@@ -55,6 +60,11 @@ pub struct Joint {
     /// Manufacturer's maximum speed (rad/s or m/s); `null` when only the request's
     /// profile applies.
     pub max_speed: Option<f64>,
+    /// Maximum acceleration (rad/s² or m/s²): the robot file's, or the default when it
+    /// gives none (see the robot's `warnings`).
+    pub max_acceleration: f64,
+    /// Maximum jerk (rad/s³ or m/s³): the robot file's, or the default.
+    pub max_jerk: f64,
 }
 
 impl Joint {
@@ -85,6 +95,7 @@ pub struct Robot {
     chain: Chain,
     home: Vec<f64>,
     sources: BTreeMap<String, String>,
+    warnings: Vec<String>,
 }
 
 impl Robot {
@@ -116,6 +127,10 @@ impl Robot {
     pub fn sources(&self) -> &BTreeMap<String, String> {
         &self.sources
     }
+    /// What the user should know of this robot's description (e.g. default limits).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
     /// The joint names, base first.
     pub fn joint_names(&self) -> Vec<String> {
         self.joints.iter().map(|j| j.name.clone()).collect()
@@ -138,8 +153,31 @@ impl Robot {
             joints: &self.joints,
             home: &self.home,
             sources: &self.sources,
+            warnings: &self.warnings,
         }
     }
+}
+
+/// The warning of joints that declare no acceleration or jerk limit and take the
+/// defaults; `None` when every joint declares both.
+fn defaulted_warning(joints: &[Joint], defaulted: &[&str]) -> Option<String> {
+    if defaulted.is_empty() {
+        return None;
+    }
+    let kinds: Vec<String> = joints
+        .iter()
+        .filter(|j| defaulted.contains(&j.name.as_str()))
+        .map(|j| {
+            let (a, jerk) = dynamics::defaults(j.kind);
+            let u = j.kind.unit();
+            format!("{} ({a} {u}/s², {jerk} {u}/s³)", j.name)
+        })
+        .collect();
+    Some(format!(
+        "no acceleration or jerk limit given for joints {}: the conservative defaults apply; \
+         give the manufacturer's (max_acceleration_*/max_jerk_* in a robot file, or a joint_limits.yaml for a URDF)",
+        kinds.join(", ")
+    ))
 }
 
 /// A robot as data, for listings (`basplan robots`, `GET /v1/robots`). Angles in rad.
@@ -158,4 +196,6 @@ pub struct RobotInfo<'a> {
     pub home: &'a [f64],
     /// Sources of the numbers.
     pub sources: &'a BTreeMap<String, String>,
+    /// What the user should know (e.g. limits that took a default).
+    pub warnings: &'a [String],
 }

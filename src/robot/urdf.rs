@@ -8,7 +8,8 @@
 //! of every `<joint>` so that a problem with a joint says where it is.
 
 use super::description::MAX_LINK_M;
-use super::{Joint, JointKind, MAX_JOINTS, Robot};
+use super::dynamics::{self, JointLimitEntry};
+use super::{Joint, JointKind, MAX_JOINTS, Robot, defaulted_warning};
 use crate::kinematics::{Chain, SerialChainBuilder};
 use crate::validation::{Problems, ValidationError};
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
@@ -43,6 +44,12 @@ pub struct UrdfRobot {
     /// The end-effector point in the tip link's frame (m); default its origin.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip_offset: Option<[f64; 3]>,
+    /// Acceleration and jerk limits (and narrower position or speed limits) by joint
+    /// name, in the shape of a ros2_control / MoveIt `joint_limits.yaml`'s
+    /// `joint_limits` map. Joints without them take the conservative defaults, with a
+    /// warning; names of joints off the chain are ignored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_limits: Option<BTreeMap<String, JointLimitEntry>>,
 }
 
 /// Why the streaming pass refused a document.
@@ -183,6 +190,7 @@ impl UrdfRobot {
         for j in &chain.joints {
             add_joint(&mut p, &outline, j, &mut builder, &mut joints);
         }
+        let defaulted = dynamics::apply(&mut p, self.joint_limits.as_ref(), &mut joints);
         if p.is_clean() && joints.is_empty() {
             p.push(
                 "/tip_link",
@@ -212,27 +220,33 @@ impl UrdfRobot {
         };
         let home = joints.iter().map(|j| 0f64.clamp(j.min, j.max)).collect();
         let tool = tool.unwrap_or_else(Vector3::zeros);
-        let sources = BTreeMap::from([
+        let defaulted: Vec<&str> = defaulted.iter().map(String::as_str).collect();
+        let warnings = defaulted_warning(&joints, &defaulted).into_iter().collect();
+        let kinematics = format!(
+            "URDF robot '{}': joint origins and axes from '{}' to '{}', tip offset [{}, {}, {}] m",
+            model.name, chain.base, chain.tip, tool.x, tool.y, tool.z
+        );
+        let sources = [
+            ("kinematics", kinematics.as_str()),
             (
-                "kinematics".to_owned(),
-                format!(
-                    "URDF robot '{}': joint origins and axes from '{}' to '{}', tip offset [{}, {}, {}] m",
-                    model.name, chain.base, chain.tip, tool.x, tool.y, tool.z
-                ),
+                "position_limits",
+                "URDF <limit lower upper>; continuous joints unbounded",
             ),
             (
-                "position_limits".to_owned(),
-                "URDF <limit lower upper>; continuous joints unbounded".to_owned(),
+                "max_speeds",
+                "URDF <limit velocity>; none where absent or 0",
             ),
             (
-                "max_speeds".to_owned(),
-                "URDF <limit velocity>; none where absent or 0".to_owned(),
+                "max_accelerations_and_jerks",
+                "joint_limits (the joint_limits.yaml shape) where given; elsewhere the defaults",
             ),
             (
-                "home".to_owned(),
-                "zero position of every joint, clamped into its limits".to_owned(),
+                "home",
+                "zero position of every joint, clamped into its limits",
             ),
-        ]);
+        ]
+        .map(|(k, v)| (k.to_owned(), v.to_owned()))
+        .into();
         Ok(Robot {
             id,
             name,
@@ -240,6 +254,7 @@ impl UrdfRobot {
             chain: Chain::Serial(builder.finish(tool)),
             home,
             sources,
+            warnings,
         })
     }
 }
@@ -486,12 +501,24 @@ fn add_joint(
         return;
     }
     let v = j.limit.velocity;
+    if !(v.is_finite() && v >= 0.0) {
+        p.push(
+            "/urdf",
+            format!(
+                "{what}: <limit velocity> must be a finite number >= 0 ({unit}/s; 0 or absent: no speed cap), got {v}"
+            ),
+        );
+        return;
+    }
+    let (max_acceleration, max_jerk) = dynamics::defaults(kind);
     joints.push(Joint {
         name: j.name.clone(),
         kind,
         min: lo,
         max: hi,
-        max_speed: (v.is_finite() && v > 0.0).then_some(v),
+        max_speed: (v > 0.0).then_some(v),
+        max_acceleration,
+        max_jerk,
     });
 }
 
@@ -515,6 +542,7 @@ mod tests {
             base_link: None,
             tip_link: None,
             tip_offset: None,
+            joint_limits: None,
         }
     }
 

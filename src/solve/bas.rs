@@ -16,6 +16,7 @@
 //! Joint Velocity Limit Based on Beetle Antennae Search Algorithm", IEEE Access (2020);
 //! X. Jiang, S. Li, "BAS: Beetle Antennae Search Algorithm for Optimization Problems" (2017).
 
+use super::task_space::TaskSpace;
 use super::{Objective, SampleSolver};
 use crate::validation::{Count, Documented, Limits, Problems, Range};
 use rand::{Rng, SeedableRng};
@@ -108,6 +109,8 @@ pub(crate) struct Bas {
     /// Factor on eq. 12's antenna length, grown after rounds that found nothing better.
     reach: f64,
     last_improved: bool,
+    /// The task directions of this sample, when the objective asks for them.
+    task_space: Option<TaskSpace>,
 }
 
 /// Growth of the antenna length after a round at the same sample that found nothing
@@ -132,16 +135,21 @@ impl Bas {
             right: vec![0.0; dof],
             reach: 1.0,
             last_improved: true,
+            task_space: None,
         }
     }
 
-    /// Fills `dir` with a random unit vector (normalised Gaussian, uniform on the sphere).
+    /// Fills `dir` with a random unit vector: a normalised Gaussian (uniform on the
+    /// sphere), projected onto the task directions when the objective asks for them.
     fn random_direction(&mut self) {
         loop {
             let mut n2 = 0.0;
             for d in self.dir.iter_mut() {
                 *d = self.rng.sample(StandardNormal);
                 n2 += *d * *d;
+            }
+            if let Some(space) = self.task_space.as_mut() {
+                n2 = space.project(&mut self.dir);
             }
             if n2 > 1e-12 {
                 let inv = 1.0 / n2.sqrt();
@@ -164,6 +172,11 @@ impl SampleSolver for Bas {
         best.copy_from_slice(start);
         let mut best_fitness = start_fitness;
         self.beetle.copy_from_slice(start);
+        if attempt == 0 {
+            self.task_space = objective
+                .task_directions()
+                .then(|| TaskSpace::at(objective, start));
+        }
         self.reach = if attempt == 0 || self.last_improved {
             1.0
         } else if self.reach >= MAX_REACH {

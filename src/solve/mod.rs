@@ -21,6 +21,7 @@ mod population;
 mod pso;
 mod qpso;
 mod settings;
+mod task_space;
 
 pub use bas::BasRequest;
 pub use dls::DlsRequest;

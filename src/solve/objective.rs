@@ -51,6 +51,7 @@ pub struct Objective<'a> {
     upper: &'a [f64],
     workspace: Option<&'a Workspace>,
     evaluations: u64,
+    task_directions: bool,
 }
 
 impl<'a> Objective<'a> {
@@ -69,7 +70,21 @@ impl<'a> Objective<'a> {
             upper,
             workspace,
             evaluations: 0,
+            task_directions: false,
         }
+    }
+
+    /// The same objective, asking direction-based searches to move only along the
+    /// joint directions that move the end effector (`task_space.rs`); a rest-to-rest
+    /// plan asks it, so that redundant joints do not drift.
+    pub fn in_task_directions(mut self) -> Self {
+        self.task_directions = true;
+        self
+    }
+
+    /// Whether searches should keep to the task directions.
+    pub fn task_directions(&self) -> bool {
+        self.task_directions
     }
 
     /// The target position (m).
@@ -104,6 +119,14 @@ impl<'a> Objective<'a> {
     pub fn fitness(&mut self, q: &[f64]) -> f64 {
         self.evaluations += 1;
         self.price(&self.chain.position(q))
+    }
+
+    /// `q = R(q)`: clamped into the box (eq. 10).
+    #[inline]
+    pub fn clamp_into_box(&self, q: &mut [f64]) {
+        for ((q, &lo), &hi) in q.iter_mut().zip(self.lower).zip(self.upper) {
+            *q = q.max(lo).min(hi);
+        }
     }
 
     /// `out = R(base + scale·dir)`: a point along `dir`, clamped into the box (eq. 10).

@@ -7,18 +7,23 @@
 //! `velocity.rs`; the solver's settings validate in [`crate::solve`], each algorithm's in
 //! its own file. This file ties them together.
 
+mod dynamics;
 mod path;
 mod request;
 mod timing;
 mod velocity;
 
+pub use dynamics::Dynamics;
+pub(crate) use dynamics::{ACCELERATION_SHARE, JERK_SHARE};
 pub use path::{MAX_COORDINATE_M, Path};
 pub use request::{
-    CircleRequest, LineRequest, PathRequest, PlanRequest, PolylineRequest, RobotRef,
-    SamplesRequest, VelocityLimitRequest, WorkspaceRequest,
+    CircleRequest, LimitScaleRequest, LineRequest, PathRequest, PlanRequest, PolylineRequest,
+    RobotRef, SamplesRequest, Scale, TimingRequest, VelocityLimitRequest, WorkspaceRequest,
 };
+pub use timing::TimeLaw;
 pub use velocity::VelocityProfile;
 
+use crate::motion::{MotionSpec, stop_duration};
 use crate::robot::{Robot, RobotLibrary};
 use crate::solve::{AcceptRule, Budget, SolverSettings, Workspace};
 use crate::validation::{Documented, Limits, Problems, ValidationError};
@@ -45,6 +50,8 @@ pub struct Task {
     pub(crate) accept: AcceptRule,
     pub(crate) predict: bool,
     pub(crate) seed: u64,
+    pub(crate) law: TimeLaw,
+    pub(crate) dynamics: Dynamics,
 }
 
 impl Task {
@@ -75,6 +82,45 @@ impl Task {
     /// The error band (m).
     pub fn error_band(&self) -> f64 {
         self.accept.error_band
+    }
+    /// The time law of the path's progress.
+    pub fn law(&self) -> TimeLaw {
+        self.law
+    }
+    /// T (s).
+    pub fn duration(&self) -> f64 {
+        self.time(self.samples - 1)
+    }
+
+    /// The target of sample `k`: the path at the time law's progress at `t_k`.
+    pub fn target(&self, k: usize) -> Vector3<f64> {
+        let t = self.time(k);
+        match self.law {
+            // The paper's own path time, sample by sample.
+            TimeLaw::Constant => self.path.at(k, t),
+            law => self.path.at_progress(law.progress(t), self.sample_interval),
+        }
+    }
+
+    /// The target at any time `t` (held at the end after T), for measuring the motion
+    /// between samples.
+    pub fn target_at(&self, t: f64) -> Vector3<f64> {
+        let t = t.clamp(0.0, self.duration());
+        self.path
+            .at_progress(self.law.progress(t), self.sample_interval)
+    }
+
+    /// What the executable motion of this task is held to.
+    pub fn motion_spec(&self) -> MotionSpec {
+        let d = &self.dynamics;
+        MotionSpec {
+            sample_interval: self.sample_interval,
+            samples: self.samples,
+            positions: self.robot.joint_limits(),
+            acceleration: d.acceleration.clone(),
+            jerk: d.jerk.clone(),
+            stop: stop_duration(&self.velocity.highest(), &d.acceleration, &d.jerk),
+        }
     }
 
     /// The same task with another seed (for repeated runs).
@@ -157,6 +203,18 @@ impl PlanRequest {
         let velocity = robot
             .as_ref()
             .and_then(|r| velocity::validate_velocity(&mut p, &self.velocity_limit, r));
+        let law = timing::validate_law(&mut p, self.timing.as_ref(), &self.path, timing);
+        let dynamics = robot.as_ref().and_then(|r| {
+            dynamics::validate_dynamics(
+                &mut p,
+                self.acceleration_limit.as_ref(),
+                self.jerk_limit.as_ref(),
+                r,
+            )
+        });
+        if let (Some(r), Some(_), Some(d)) = (&robot, &velocity, &dynamics) {
+            dynamics::check_rate(&mut p, &self.velocity_limit, r, d);
+        }
         let initial = robot
             .as_ref()
             .and_then(|r| validate_initial(&mut p, self.initial_joints.as_deref(), r));
@@ -180,6 +238,8 @@ impl PlanRequest {
             steady,
             velocity,
             initial,
+            law,
+            dynamics,
         );
         let (
             Some(robot),
@@ -189,6 +249,8 @@ impl PlanRequest {
             Some(steady),
             Some(velocity),
             Some(initial_joints),
+            Some(law),
+            Some(dynamics),
         ) = complete
         else {
             // Every `None` above recorded its reason.
@@ -215,6 +277,8 @@ impl PlanRequest {
             accept,
             predict: common.predict.unwrap_or(true),
             seed,
+            law,
+            dynamics,
         })
     }
 }

@@ -59,6 +59,24 @@ pub enum Path {
 }
 
 impl Path {
+    /// The target at path time `tau` of a plan sampled every `ts`: as [`Path::at`], and
+    /// for per-sample targets the straight line between the two samples around
+    /// `tau / ts`.
+    pub fn at_progress(&self, tau: f64, ts: f64) -> Vector3<f64> {
+        match self {
+            Path::Samples(points) => {
+                let u = (tau / ts).max(0.0);
+                let k = (u.floor() as usize).min(points.len() - 1);
+                let frac = u - k as f64;
+                match points.get(k + 1) {
+                    Some(next) if frac > 0.0 => points[k] + (next - points[k]) * frac,
+                    _ => points[k],
+                }
+            }
+            _ => self.at(0, tau),
+        }
+    }
+
     /// The target of sample `k`, at time `t = k·Ts`.
     pub fn at(&self, k: usize, t: f64) -> Vector3<f64> {
         match self {

@@ -37,6 +37,54 @@ pub struct PlanRequest {
     /// Which solver, its seed and parameters; defaults to BAS with the paper's settings.
     #[serde(default)]
     pub solver: SolverRequest,
+    /// How the path's progress runs over [0, T]: `rest_to_rest` (the default, except for
+    /// `samples` paths) ramps it up from rest and down to rest; `constant` is eq. 14 as
+    /// the paper has it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<TimingRequest>,
+    /// Scales the robot's acceleration limits down (MoveIt's scaling-factor habit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration_limit: Option<LimitScaleRequest>,
+    /// Scales the robot's jerk limits down.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jerk_limit: Option<LimitScaleRequest>,
+}
+
+/// The time law of the path's progress.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub enum TimingRequest {
+    /// The same geometric path over the same [0, T], its progress ramping up from rest
+    /// over `ramp` seconds and down to rest over the last `ramp` seconds (zero path
+    /// speed and acceleration at both ends), at constant speed in between.
+    RestToRest {
+        /// Length of each ramp (s), at most T/2; default the smaller of 1 s and T/4.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        ramp: Option<f64>,
+    },
+    /// The path's own time: eq. 14 unchanged, full speed from t = 0 to T.
+    Constant,
+}
+
+/// A factor on the robot's limits: one for every joint, or one per joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct LimitScaleRequest {
+    /// In (0, 1]: a number for every joint, or an array with one per joint.
+    pub scale: Scale,
+}
+
+/// One factor, or one per joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub enum Scale {
+    /// The same factor for every joint.
+    All(f64),
+    /// One factor per joint, base first.
+    PerJoint(Vec<f64>),
 }
 
 /// A robot named by id, described inline, or given as URDF.

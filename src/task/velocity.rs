@@ -43,6 +43,17 @@ impl VelocityProfile {
         self.h + self.w * (self.omega * t).sin()
     }
 
+    /// The highest each joint's limit in force ever gets: `min((h + |w|)·scale_i,
+    /// max_speed_i)` (rad/s or m/s).
+    pub fn highest(&self) -> Vec<f64> {
+        let peak = self.h + self.w.abs();
+        self.scale
+            .iter()
+            .zip(&self.caps)
+            .map(|(s, cap)| cap.map_or(peak * s, |c| (peak * s).min(c)))
+            .collect()
+    }
+
     /// The limit in force for every joint at time `t`, written into `out` (rad/s).
     pub fn limits_at(&self, t: f64, out: &mut [f64]) {
         let phi = self.phi(t);

@@ -2,23 +2,43 @@
 
 use super::Trajectory;
 
+/// A joint name as a CSV header field: quoted when it holds a comma, a quote or a line
+/// break (RFC 4180), as URDF names may.
+fn csv_field(name: &str) -> String {
+    if name.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", name.replace('"', "\"\""))
+    } else {
+        name.to_owned()
+    }
+}
+
 impl Trajectory {
-    /// Writes the plan as CSV for spreadsheets and MATLAB: a header row
-    /// `t,q1..qn,x,y,z,error`, then one row per sample (s, rad, m). Numbers are written
-    /// in Rust's shortest round-trip form, so reading them back gives the same values.
+    /// Writes the plan as CSV for spreadsheets and MATLAB: a header row `t`, each
+    /// joint's name, `<name>_velocity` and `<name>_acceleration` (the executable
+    /// motion's), `x,y,z` (reached), `target_x,target_y,target_z`, `error`, `flagged`;
+    /// then one row per sample (s, rad or m, m). Numbers are written in Rust's shortest
+    /// round-trip form, so reading them back gives the same values.
     pub fn write_csv<W: std::io::Write>(&self, mut out: W) -> std::io::Result<()> {
         out.write_all(b"t")?;
-        for i in 1..=self.dof {
-            write!(out, ",q{i}")?;
+        for suffix in ["", "_velocity", "_acceleration"] {
+            for name in &self.joint_names {
+                write!(out, ",{}{suffix}", csv_field(name))?;
+            }
         }
-        out.write_all(b",x,y,z,error\n")?;
+        out.write_all(b",x,y,z,target_x,target_y,target_z,error,flagged\n")?;
         for k in 0..self.len() {
             write!(out, "{}", self.t(k))?;
-            for q in self.joints(k) {
-                write!(out, ",{q}")?;
+            let columns = [
+                self.joints(k),
+                self.motion_velocities(k),
+                self.motion_accelerations(k),
+                &self.position[k],
+                &self.target[k],
+            ];
+            for v in columns.into_iter().flatten() {
+                write!(out, ",{v}")?;
             }
-            let [x, y, z] = self.position[k];
-            writeln!(out, ",{x},{y},{z},{}", self.error[k])?;
+            writeln!(out, ",{},{}", self.error[k], self.flagged[k])?;
         }
         Ok(())
     }

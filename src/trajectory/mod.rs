@@ -2,9 +2,11 @@
 //! streams all reuse.
 //!
 //! Samples are stored column-wise (one flat vector per quantity) rather than as a vector
-//! of per-sample structs: a 7-joint sample costs about 230 bytes and no allocation of
-//! its own, so a 100,000-sample plan stays near 23 MB. Velocities are derived from
-//! consecutive joint vectors, exactly as they are defined: `(θ_k − θ_{k−1}) / Ts`.
+//! of per-sample structs: a 7-joint sample costs about 400 bytes and no allocation of
+//! its own, so a 100,000-sample plan stays near 40 MB. Each sample holds the planned
+//! joints and the executable motion's state at its time (positions, velocities,
+//! accelerations: what a controller runs), from which any instant of the motion can be
+//! recomputed.
 //!
 //! `summary.rs` computes the figures of merit, `wire.rs` is the one declaration of the
 //! JSON body (borrowed views, documented by their own schema), `csv.rs` the CSV body.
@@ -13,12 +15,12 @@ mod csv;
 mod summary;
 mod wire;
 
-pub(crate) use summary::Counters;
+pub(crate) use summary::{Counters, MotionFigures};
 pub use summary::{SteadyState, Summary};
-pub use wire::{PlanBody, SampleBody};
+pub use wire::{MotionBody, PlanBody, SampleBody};
 
-use crate::robot::JointRange;
-use crate::robot::Unit;
+use crate::motion::{MotionSpec, SampleSource, State};
+use crate::robot::{JointRange, Unit};
 use crate::solve::Algorithm;
 use nalgebra::Vector3;
 
@@ -32,8 +34,11 @@ pub struct Trajectory {
     seed: u64,
     sample_interval: f64,
     dof: usize,
-    joint_limits: Vec<JointRange>,
+    motion: MotionSpec,
     joints: Vec<f64>,
+    state_q: Vec<f64>,
+    state_v: Vec<f64>,
+    state_a: Vec<f64>,
     position: Vec<[f64; 3]>,
     target: Vec<[f64; 3]>,
     error: Vec<f64>,
@@ -53,9 +58,9 @@ pub(crate) struct Header {
     pub algorithm: Algorithm,
     pub seed: u64,
     pub sample_interval: f64,
-    /// Position limits per joint, kept so that a stream of the stored plan can check
-    /// every setpoint against the robot it was planned for.
-    pub joint_limits: Vec<JointRange>,
+    /// The executable motion's limits, kept so that a stream of the stored plan is
+    /// built and checked against the robot and request it was planned for.
+    pub motion: MotionSpec,
 }
 
 impl Trajectory {
@@ -70,8 +75,11 @@ impl Trajectory {
             seed: h.seed,
             sample_interval: h.sample_interval,
             dof,
-            joint_limits: h.joint_limits,
+            motion: h.motion,
             joints: Vec::with_capacity(samples * dof),
+            state_q: Vec::new(),
+            state_v: Vec::new(),
+            state_a: Vec::new(),
             position: Vec::with_capacity(samples),
             target: Vec::with_capacity(samples),
             error: Vec::with_capacity(samples),
@@ -98,6 +106,40 @@ impl Trajectory {
         self.error.push((target - position).norm());
         self.velocity_limit.extend_from_slice(velocity_limit);
         self.flagged.push(flagged);
+    }
+
+    /// Records the executable motion's state at every sample.
+    pub(crate) fn set_states(&mut self, states: Vec<State>) {
+        for s in states {
+            self.state_q.extend_from_slice(&s.q);
+            self.state_v.extend_from_slice(&s.v);
+            self.state_a.extend_from_slice(&s.a);
+        }
+    }
+
+    /// The executable motion's state at sample `k`'s time.
+    pub fn state(&self, k: usize) -> State {
+        let r = k * self.dof..(k + 1) * self.dof;
+        State {
+            q: self.state_q[r.clone()].to_vec(),
+            v: self.state_v[r.clone()].to_vec(),
+            a: self.state_a[r].to_vec(),
+        }
+    }
+
+    /// The executable motion's velocities at sample `k` (rad/s or m/s).
+    pub fn motion_velocities(&self, k: usize) -> &[f64] {
+        &self.state_v[k * self.dof..(k + 1) * self.dof]
+    }
+
+    /// The executable motion's accelerations at sample `k` (rad/s² or m/s²).
+    pub fn motion_accelerations(&self, k: usize) -> &[f64] {
+        &self.state_a[k * self.dof..(k + 1) * self.dof]
+    }
+
+    /// What the executable motion is held to.
+    pub fn motion(&self) -> &MotionSpec {
+        &self.motion
     }
 
     /// Number of samples.
@@ -138,7 +180,7 @@ impl Trajectory {
     }
     /// Position limits per joint (rad or m) of the robot the plan is for.
     pub fn joint_limits(&self) -> &[JointRange] {
-        &self.joint_limits
+        &self.motion.positions
     }
     /// Time of sample `k` (s).
     pub fn t(&self, k: usize) -> f64 {
@@ -194,12 +236,17 @@ impl Trajectory {
     /// Bytes this trajectory holds on the heap: what a bounded plan store counts.
     pub fn heap_bytes(&self) -> usize {
         use std::mem::size_of;
-        self.joints.capacity() * size_of::<f64>()
+        (self.joints.capacity()
+            + self.state_q.capacity()
+            + self.state_v.capacity()
+            + self.state_a.capacity())
+            * size_of::<f64>()
             + self.velocity_limit.capacity() * size_of::<f64>()
             + self.error.capacity() * size_of::<f64>()
             + (self.position.capacity() + self.target.capacity()) * size_of::<[f64; 3]>()
             + self.flagged.capacity()
-            + self.joint_limits.capacity() * size_of::<JointRange>()
+            + (self.motion.positions.capacity() * size_of::<JointRange>())
+            + (self.motion.acceleration.capacity() + self.motion.jerk.capacity()) * size_of::<f64>()
             + self.joint_units.capacity() * size_of::<Unit>()
             + self
                 .joint_names
@@ -217,7 +264,12 @@ impl Trajectory {
     /// Whether every number in the trajectory is finite (the JSON writer must never see
     /// NaN or infinity, which serde_json would emit as `null`).
     pub fn is_finite(&self) -> bool {
-        self.joints.iter().all(|v| v.is_finite())
+        self.joints
+            .iter()
+            .chain(&self.state_q)
+            .chain(&self.state_v)
+            .chain(&self.state_a)
+            .all(|v| v.is_finite())
             && self.error.iter().all(|v| v.is_finite())
             && self.velocity_limit.iter().all(|v| v.is_finite())
             && self
@@ -226,5 +278,72 @@ impl Trajectory {
                 .chain(&self.target)
                 .flatten()
                 .all(|v| v.is_finite())
+    }
+}
+
+impl SampleSource for Trajectory {
+    fn available(&self) -> usize {
+        self.len()
+    }
+    fn joints(&self, k: usize) -> &[f64] {
+        Trajectory::joints(self, k)
+    }
+    fn velocity_limit(&self, k: usize) -> &[f64] {
+        Trajectory::velocity_limit(self, k)
+    }
+}
+
+#[cfg(test)]
+impl Trajectory {
+    /// A plan of one joint per value of each sample, the motion built through them,
+    /// for tests of what reads plans: Ts `ts`, velocity limit `limit` throughout.
+    pub(crate) fn of_joints(samples: &[Vec<f64>], ts: f64, limit: f64) -> Trajectory {
+        use crate::motion::MotionBuilder;
+        let dof = samples[0].len();
+        let spec = MotionSpec {
+            sample_interval: ts,
+            samples: samples.len(),
+            positions: vec![
+                JointRange {
+                    min: -5.0,
+                    max: 5.0
+                };
+                dof
+            ],
+            acceleration: vec![10.0; dof],
+            jerk: vec![5000.0; dof],
+            stop: 0.05,
+        };
+        let mut t = Trajectory::with_capacity(
+            Header {
+                robot: "test".into(),
+                joint_names: (1..=dof).map(|i| format!("J{i}")).collect(),
+                joint_units: vec![Unit::Rad; dof],
+                algorithm: Algorithm::Bas,
+                seed: 0,
+                sample_interval: ts,
+                motion: spec.clone(),
+            },
+            samples.len(),
+        );
+        for q in samples {
+            t.push(
+                q,
+                Vector3::zeros(),
+                Vector3::zeros(),
+                &vec![limit; dof],
+                false,
+            );
+        }
+        let mut motion = MotionBuilder::new(spec);
+        motion.advance(&t);
+        t.set_states(motion.into_states());
+        t
+    }
+
+    /// Overwrites joint `i` of the motion's state at sample `k`: a fault, for tests of
+    /// the last check.
+    pub(crate) fn corrupt_state(&mut self, k: usize, i: usize, q: f64) {
+        self.state_q[k * self.dof + i] = q;
     }
 }

@@ -24,14 +24,27 @@ pub struct Summary {
     /// RMS of `(θ̇_k − θ̇_{k−1}) / Ts` over consecutive planned steps and all joints
     /// (rad/s², m/s² for a prismatic joint); the start from rest is not counted.
     pub rms_joint_acceleration: f64,
+    /// Largest `|acceleration_i| / limit_i` of the executable motion over its whole
+    /// course, joints and time (exact over continuous time, so at least what any 1 ms
+    /// sampling shows); below 1.
+    pub max_acceleration_ratio: f64,
+    /// Largest `|jerk_i| / limit_i` of the executable motion, likewise; below 1.
+    pub max_jerk_ratio: f64,
+    /// Largest distance between the executable motion's end effector and the target at
+    /// the same time, start and stop included (m), sampled every 1 ms (8 times a sample
+    /// interval when that is coarser).
+    pub path_deviation: f64,
     /// Samples where the error band could not be met within the round cap.
     pub flagged_samples: u64,
     /// Solver rounds over all samples.
     pub rounds: u64,
     /// Forward-kinematics evaluations over all samples (a Jacobian counts as one).
     pub fk_evaluations: u64,
-    /// Wall time of the solve (ms): the one field that differs between identical runs.
+    /// Wall time of the solve (ms), the executable motion's apart: with `motion_ms`,
+    /// the fields that differ between identical runs.
     pub solve_ms: f64,
+    /// Wall time of building and measuring the executable motion (ms).
+    pub motion_ms: f64,
 }
 
 /// Error statistics from `from_t` to the end.
@@ -48,6 +61,18 @@ pub struct SteadyState {
     pub mean_abs_xyz: [f64; 3],
     /// Standard deviation of `p_d − p` per axis X, Y, Z (m).
     pub std_xyz: [f64; 3],
+    /// Largest distance between the executable motion's end effector and the target in
+    /// the window (m), sampled as the overall `path_deviation`.
+    pub path_deviation: f64,
+}
+
+/// What the plan measured of its executable motion.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct MotionFigures {
+    pub max_acceleration_ratio: f64,
+    pub max_jerk_ratio: f64,
+    pub path_deviation: f64,
+    pub steady_path_deviation: f64,
 }
 
 /// Totals the plan loop keeps while it runs.
@@ -56,17 +81,22 @@ pub(crate) struct Counters {
     pub rounds: u64,
     pub fk_evaluations: u64,
     pub solve_ms: f64,
+    pub motion_ms: f64,
 }
 
 impl Trajectory {
     /// Computes the summary and warnings once every sample is in.
-    pub(crate) fn finish(&mut self, steady_from: f64, c: Counters) {
+    pub(crate) fn finish(&mut self, steady_from: f64, c: Counters, motion: MotionFigures) {
         let n = self.len();
         let ts = self.sample_interval;
         let mut s = Summary {
             rounds: c.rounds,
             fk_evaluations: c.fk_evaluations,
             solve_ms: c.solve_ms,
+            motion_ms: c.motion_ms,
+            max_acceleration_ratio: motion.max_acceleration_ratio,
+            max_jerk_ratio: motion.max_jerk_ratio,
+            path_deviation: motion.path_deviation,
             ..Summary::default()
         };
         s.max_error = self.error.iter().copied().fold(0.0, f64::max);
@@ -93,6 +123,7 @@ impl Trajectory {
         };
         s.flagged_samples = self.flagged.iter().filter(|&&f| f).count() as u64;
         s.steady_state = self.steady_state(steady_from);
+        s.steady_state.path_deviation = motion.steady_path_deviation;
         if s.flagged_samples > 0 {
             let first = self.flagged.iter().position(|&f| f).unwrap_or(0);
             self.warnings.push(format!(
@@ -147,6 +178,7 @@ impl Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::motion::MotionSpec;
     use crate::robot::{JointRange, Unit};
     use crate::solve::Algorithm;
     use crate::trajectory::Header;
@@ -163,10 +195,17 @@ mod tests {
                 algorithm: Algorithm::Bas,
                 seed: 1,
                 sample_interval: 0.1,
-                joint_limits: vec![JointRange {
-                    min: -1.0,
-                    max: 1.0,
-                }],
+                motion: MotionSpec {
+                    sample_interval: 0.1,
+                    samples: 4,
+                    positions: vec![JointRange {
+                        min: -1.0,
+                        max: 1.0,
+                    }],
+                    acceleration: vec![10.0],
+                    jerk: vec![1000.0],
+                    stop: 0.1,
+                },
             },
             4,
         );
@@ -181,7 +220,9 @@ mod tests {
                 rounds: 5,
                 fk_evaluations: 40,
                 solve_ms: 0.5,
+                motion_ms: 0.1,
             },
+            MotionFigures::default(),
         );
         t
     }
@@ -212,21 +253,27 @@ mod tests {
     }
 
     #[test]
-    fn csv_has_a_row_per_sample_and_json_every_field() {
-        let t = trajectory();
+    fn csv_and_json_carry_every_column() {
+        let samples: Vec<Vec<f64>> = (0..4).map(|k| vec![0.01 * k as f64]).collect();
+        let t = Trajectory::of_joints(&samples, 0.1, 2.0);
         let mut csv = Vec::new();
         t.write_csv(&mut csv).expect("csv");
         let csv = String::from_utf8(csv).expect("utf-8");
         assert_eq!(csv.lines().count(), 5);
-        assert!(csv.starts_with("t,q1,x,y,z,error\n0,0,0,0,0,0\n"), "{csv}");
+        assert!(
+            csv.starts_with(
+                "t,J1,J1_velocity,J1_acceleration,x,y,z,target_x,target_y,target_z,error,flagged\n0,0,0,0,0,0,0,0,0,0,0,false\n"
+            ),
+            "{csv}"
+        );
         let v = serde_json::to_value(t.body(Some("abc"))).expect("json");
         assert_eq!(v["id"], "abc");
         assert_eq!(v["algorithm"], "bas");
         assert_eq!(v["joint_units"], serde_json::json!(["rad"]));
-        assert_eq!(
-            v["samples"][2]["velocities"],
-            serde_json::json!([(0.3 - 0.1) / 0.1])
-        );
+        // The executable motion's velocity and acceleration, from rest.
+        assert_eq!(v["samples"][0]["velocities"], serde_json::json!([0.0]));
+        assert_eq!(v["samples"][0]["accelerations"], serde_json::json!([0.0]));
+        assert_eq!(v["samples"][2]["velocities"][0], t.motion_velocities(2)[0]);
         assert!(t.is_finite() && t.heap_bytes() > 4 * 8);
     }
 }

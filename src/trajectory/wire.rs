@@ -32,10 +32,28 @@ pub struct PlanBody<'a> {
     /// Every sample, t = 0 first.
     #[cfg_attr(feature = "server", schema(value_type = Vec<SampleBody>))]
     pub samples: Samples<'a>,
+    /// The limits the executable motion keeps, and its stop.
+    pub motion: MotionBody<'a>,
     /// Figures of merit.
     pub summary: &'a Summary,
     /// Things the user should know (flagged samples, not stored).
     pub warnings: &'a [String],
+}
+
+/// The limits the executable motion keeps (the robot's, scaled by the request), and the
+/// stop after the last sample.
+#[derive(Debug, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+#[cfg_attr(feature = "server", schema(as = Motion))]
+pub struct MotionBody<'a> {
+    /// Acceleration limit per joint (rad/s², m/s² for a prismatic joint).
+    pub max_accelerations: &'a [f64],
+    /// Jerk limit per joint (rad/s³, m/s³ for a prismatic joint).
+    pub max_jerks: &'a [f64],
+    /// How long the motion takes after the last sample to come to rest, at most (s).
+    pub stop: f64,
+    /// Time from which the motion is at rest (s): the last sample's time plus `stop`.
+    pub rest_from: f64,
 }
 
 /// One sample of a trajectory.
@@ -47,10 +65,12 @@ pub struct SampleBody<'a> {
     pub t: f64,
     /// Joint positions (rad, m for a prismatic joint).
     pub joints: &'a [f64],
-    /// Joint velocities over the step into this sample (rad/s, m/s for a prismatic
-    /// joint); 0 at t = 0.
-    #[cfg_attr(feature = "server", schema(value_type = Vec<f64>))]
-    pub velocities: Velocities<'a>,
+    /// Joint velocities of the executable motion at this time (rad/s, m/s for a
+    /// prismatic joint); 0 at t = 0.
+    pub velocities: &'a [f64],
+    /// Joint accelerations of the executable motion at this time (rad/s², m/s²); 0 at
+    /// t = 0.
+    pub accelerations: &'a [f64],
     /// Reached end-effector position (m).
     pub position: [f64; 3],
     /// Target position (m).
@@ -77,24 +97,6 @@ impl Serialize for Samples<'_> {
     }
 }
 
-/// The velocities of one sample, computed as they are written.
-#[derive(Debug, Clone, Copy)]
-pub struct Velocities<'a> {
-    trajectory: &'a Trajectory,
-    k: usize,
-}
-
-impl Serialize for Velocities<'_> {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let tr = self.trajectory;
-        let mut seq = s.serialize_seq(Some(tr.dof()))?;
-        for i in 0..tr.dof() {
-            seq.serialize_element(&tr.velocity(self.k, i))?;
-        }
-        seq.end()
-    }
-}
-
 impl Trajectory {
     /// The JSON body of the plan, under `id` when it is stored.
     pub fn body<'a>(&'a self, id: Option<&'a str>) -> PlanBody<'a> {
@@ -107,6 +109,12 @@ impl Trajectory {
             seed: self.seed,
             sample_interval: self.sample_interval,
             samples: Samples(self),
+            motion: MotionBody {
+                max_accelerations: &self.motion.acceleration,
+                max_jerks: &self.motion.jerk,
+                stop: self.motion.stop,
+                rest_from: self.motion.rest_from(),
+            },
             summary: &self.summary,
             warnings: &self.warnings,
         }
@@ -117,10 +125,8 @@ impl Trajectory {
         SampleBody {
             t: self.t(k),
             joints: self.joints(k),
-            velocities: Velocities {
-                trajectory: self,
-                k,
-            },
+            velocities: self.motion_velocities(k),
+            accelerations: self.motion_accelerations(k),
             position: self.position[k],
             target: self.target[k],
             error: self.error[k],

@@ -68,12 +68,18 @@ try {
   check(s.velocity_violations === 0, "no velocity violations");
   const lengths = await page.evaluate(() =>
     Object.fromEntries(Object.entries(window.basplan.charts).map(([k, c]) => [k, c.data[0].length])));
-  for (const k of ["chart-error", "chart-joints", "chart-velocity"]) {
+  for (const k of ["chart-error", "chart-joints", "chart-velocity", "chart-acceleration"]) {
     check(lengths[k] === plan.samples.length, `${k} plots ${lengths[k]} of ${plan.samples.length} samples`);
   }
   // The velocity plot's envelope is the plan's own limit in force.
   const env = await page.evaluate(() => window.basplan.charts["chart-velocity"].data[2]);
   check(env.every((v, k) => v === plan.samples[k].velocity_limit[0]), "the +limit envelope is the plan's");
+  // The acceleration plot: the executable motion's accelerations inside ±the joint's limit.
+  const acc = await page.evaluate(() => window.basplan.charts["chart-acceleration"].data);
+  const aMax = plan.motion.max_accelerations[0];
+  check(acc[1].every((a, k) => a === plan.samples[k].accelerations[0]), "the acceleration plot is the plan's");
+  check(acc[2].every((a) => a === aMax) && acc[3].every((a) => a === -aMax), "the ±limit is the joint's acceleration limit");
+  check(acc[1].every((a) => Math.abs(a) <= aMax), "accelerations inside the limit");
   // The path canvases were drawn on.
   const inked = await page.evaluate(() => ["path-xy", "path-xz"].every((id) => {
     const c = document.getElementById(id);
@@ -106,7 +112,9 @@ try {
       (await page.textContent("#live-state")) + "', abort '" + (await page.textContent("#live-abort")) +
       "', problem '" + (await page.textContent("#problem")) + "'"));
   const count = Number(await page.textContent("#live-count"));
-  check(count === plan.samples.length + 1, `plan-as-you-stream delivered ${count} setpoints`);
+  const total = await page.evaluate(() => window.basplan.live.total);
+  // One setpoint per sample, the stop's, and the final one at rest: all the header announced.
+  check(count === total && count > plan.samples.length, `plan-as-you-stream delivered ${count} of ${total} setpoints`);
   check((await page.textContent("#live-late")) === "0", "no late setpoints");
   await page.screenshot({ path: screenshot, fullPage: true });
   check(problems.length === 0, "browser reported: " + JSON.stringify(problems));

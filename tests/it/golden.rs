@@ -1,8 +1,20 @@
 //! Golden trajectories: the same requests and seeds give bit-identical joint
 //! trajectories (and forward-kinematics counts) across refactors, for every algorithm, a
-//! URDF robot and a workspace that cuts the path. The hashes were recorded on `main` at
-//! 3daa377, before the restructuring of issue 13; a change that alters any of them
-//! changes what the planner computes and must say so.
+//! URDF robot and a workspace that cuts the path, under the paper's constant time law.
+//!
+//! The hashes were recorded on `main` at 3daa377, before the restructuring of issue 13,
+//! which left every one of them unchanged. Issue 14 (the constant law keeps the paper's
+//! box; only rest-to-rest plans get the acceleration box) changed none of the counts and
+//! none of the KUKA BAS or DLS trajectories. It re-recorded the hashes of the other
+//! 15 entries, for one reason: the velocity box is now exact in floating point (issue
+//! 15), its ends moved inwards by an ulp wherever `θ ± Ts·limit` rounded outwards. The
+//! trajectories move by ulps and what follows from them (the five-link BAS plan by at
+//! most 2.6e-10 rad); every evaluation and flagged count is as before, and the
+//! evaluation-budget and precision rows of `compare --runs 10` on the KUKA case print the
+//! same figures (of the sweeps only `c1=25`, which fails every run, moves in the third
+//! digit).
+//!
+//! A change that alters any hash changes what the planner computes and must say so.
 
 use crate::support::requests::{example, run};
 use serde_json::{Value, json};
@@ -27,14 +39,14 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"bas","seed":7}"#,
-        0x9a12684f6fbc8fce,
+        0xb77d7f2fb6cfad90,
         33627,
         0,
     ),
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"bas","predict":false,"seed":7}"#,
-        0xed436758e068a56e,
+        0x063cb0d8432f35f5,
         70534,
         0,
     ),
@@ -48,28 +60,28 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"ga","error_band":0.001,"seed":7}"#,
-        0xbb9ad6693360e116,
+        0xba6b8ebae73b866e,
         45989,
         0,
     ),
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"pso","error_band":0.001,"seed":7}"#,
-        0x45bafd12f7d44a6c,
+        0x86cbb41d04f5c1b5,
         48349,
         0,
     ),
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"firefly","error_band":0.001,"seed":7}"#,
-        0xceb61b813c6806f7,
+        0x1b240598262cfd28,
         64749,
         0,
     ),
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"qpso","error_band":0.001,"seed":7}"#,
-        0xc89312f3a93dc08f,
+        0xbc1a89bf91f98e22,
         55349,
         0,
     ),
@@ -97,28 +109,28 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "paper-case2-iiwa7.json",
         r#"{"algorithm":"ga","error_band":0.001,"seed":7}"#,
-        0x18c8d383d732e718,
+        0x5a5eef350f38a8f9,
         68129,
         0,
     ),
     (
         "paper-case2-iiwa7.json",
         r#"{"algorithm":"pso","error_band":0.001,"seed":7}"#,
-        0x026d86dbc0e7d773,
+        0x02a078623bc401ab,
         81749,
         0,
     ),
     (
         "paper-case2-iiwa7.json",
         r#"{"algorithm":"firefly","error_band":0.001,"seed":7}"#,
-        0x6ef41ebd367c95e3,
+        0x5a6bcad289434a09,
         203749,
         0,
     ),
     (
         "paper-case2-iiwa7.json",
         r#"{"algorithm":"qpso","error_band":0.001,"seed":7}"#,
-        0xc88e35874b19c8de,
+        0xf0a4977417fb35a7,
         75749,
         0,
     ),
@@ -132,7 +144,7 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "urdf-scara-lift.json",
         r#"{"algorithm":"bas","predict":false,"seed":7}"#,
-        0xa3b2e82e0722096a,
+        0xf8cfcf45979417d8,
         66620,
         0,
     ),
@@ -146,28 +158,28 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "urdf-scara-lift.json",
         r#"{"algorithm":"ga","error_band":0.001,"seed":7}"#,
-        0xddb30fac8850ee98,
+        0xaab5593cc175e8a1,
         60299,
         0,
     ),
     (
         "urdf-scara-lift.json",
         r#"{"algorithm":"pso","error_band":0.001,"seed":7}"#,
-        0xbe387ed910e75d17,
+        0x8d5b1a886bb7c8ae,
         66299,
         0,
     ),
     (
         "urdf-scara-lift.json",
         r#"{"algorithm":"firefly","error_band":0.001,"seed":7}"#,
-        0xfed680d5b69dda40,
+        0xff5048fcaaf13113,
         66299,
         0,
     ),
     (
         "urdf-scara-lift.json",
         r#"{"algorithm":"qpso","error_band":0.001,"seed":7}"#,
-        0xd95109b3edbf0d1c,
+        0x258e8c9df483e806,
         66299,
         0,
     ),
@@ -203,6 +215,8 @@ fn request(file: &str, solver: &str) -> Value {
         example(file)
     };
     req["solver"] = serde_json::from_str(solver).expect("solver JSON");
+    // The paper's time law, under which the targets are the ones recorded at 3daa377.
+    req["timing"] = json!({ "law": "constant" });
     req
 }
 

@@ -85,6 +85,7 @@ fn plans_are_created_stored_and_read_back() {
     let mut served = created.clone();
     for v in [&mut direct, &mut served] {
         v["summary"]["solve_ms"] = json!(0);
+        v["summary"]["motion_ms"] = json!(0);
     }
     served.as_object_mut().expect("object").remove("id");
     assert_eq!(served, direct);
@@ -129,29 +130,43 @@ fn plans_come_as_csv_when_asked() {
         .json()
         .expect("JSON");
     let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some("t,q1,q2,q3,q4,q5,q6,q7,x,y,z,error"));
+    let names = ["A1", "A2", "A3", "A4", "A5", "A6", "A7"];
+    let mut header = vec!["t".to_owned()];
+    header.extend(names.iter().map(|n| n.to_string()));
+    header.extend(names.iter().map(|n| format!("{n}_velocity")));
+    header.extend(names.iter().map(|n| format!("{n}_acceleration")));
+    header.extend(
+        [
+            "x", "y", "z", "target_x", "target_y", "target_z", "error", "flagged",
+        ]
+        .map(String::from),
+    );
+    assert_eq!(lines.next(), Some(header.join(",").as_str()));
     let samples = json["samples"].as_array().expect("samples");
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), samples.len());
+    let numbers = |s: &Value, key: &str| -> Vec<String> {
+        s[key]
+            .as_array()
+            .expect(key)
+            .iter()
+            .map(|x| x.as_f64().expect("number").to_string())
+            .collect()
+    };
     for (row, s) in rows.iter().zip(samples) {
-        let v: Vec<f64> = row.split(',').map(|c| c.parse().expect("number")).collect();
-        let mut expect = vec![s["t"].as_f64().expect("t")];
-        expect.extend(
-            s["joints"]
-                .as_array()
-                .expect("j")
-                .iter()
-                .map(|x| x.as_f64().expect("q")),
-        );
-        expect.extend(
-            s["position"]
-                .as_array()
-                .expect("p")
-                .iter()
-                .map(|x| x.as_f64().expect("x")),
-        );
-        expect.push(s["error"].as_f64().expect("e"));
-        assert_eq!(v, expect);
+        let mut expect = vec![s["t"].as_f64().expect("t").to_string()];
+        for key in [
+            "joints",
+            "velocities",
+            "accelerations",
+            "position",
+            "target",
+        ] {
+            expect.extend(numbers(s, key));
+        }
+        expect.push(s["error"].as_f64().expect("e").to_string());
+        expect.push(s["flagged"].as_bool().expect("flagged").to_string());
+        assert_eq!(row.split(',').collect::<Vec<_>>(), expect);
     }
     // CSV from the stored plan too.
     let stored = client()

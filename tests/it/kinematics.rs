@@ -111,6 +111,7 @@ fn imported(file: &str, base: Option<&str>) -> basplan::robot::Robot {
         base_link: base.map(str::to_owned),
         tip_link: None,
         tip_offset: None,
+        joint_limits: None,
     }
     .validate()
     .expect("the URDF imports")
@@ -155,6 +156,7 @@ fn a_tool_offset_moves_the_end_effector_in_the_tip_frame() {
         base_link: Some("link_0".into()),
         tip_link: Some("link_7".into()),
         tip_offset: Some([0.1, -0.05, 0.235]),
+        joint_limits: None,
     };
     let tool = with_tool.validate().expect("imports");
     for q in configurations(&plain, 200) {

@@ -1,16 +1,17 @@
 //! The core's layering, read from the source: each core module imports only modules below
-//! it, so the core reads top-down (kinematics, robot, solve, task, trajectory, plan,
+//! it, so the core reads top-down (kinematics, robot, motion, solve, task, trajectory, plan,
 //! setpoints, compare) and nothing imports upward. `validation` and `names` are the
 //! floor every layer may use; `http` and the binary sit on top.
 
 use std::path::Path;
 
 /// The core modules, lowest first.
-const LAYERS: [&str; 10] = [
+const LAYERS: [&str; 11] = [
     "names",
     "validation",
     "kinematics",
     "robot",
+    "motion",
     "solve",
     "task",
     "trajectory",

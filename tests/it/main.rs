@@ -1,6 +1,6 @@
 //! Every integration test in one crate, so the library is linked once rather than once
 //! per file: the planner checked by an independent oracle, the paper's cases, golden
-//! trajectories, the HTTP API and the streams over a real socket, robots and URDF, the
+//! trajectories, the HTTP API and the streams over a real socket, executable motion checked at 1 ms, robots and URDF, the
 //! OpenAPI document, the command line, the binary's start and stop, the module layering,
 //! and the dashboard in headless Chromium.
 
@@ -11,6 +11,7 @@ mod golden;
 mod http_api;
 mod kinematics;
 mod layering;
+mod motion;
 mod openapi;
 mod paper_cases;
 mod planner;

@@ -88,12 +88,29 @@ fn output_follows_the_contract() {
             "steady_state lacks {key}"
         );
     }
-    // Velocities are the difference quotient of consecutive joints.
-    let s5 = &v["samples"][5];
-    let s4 = &v["samples"][4];
-    let v0 = s5["velocities"][0].as_f64().expect("number");
-    let d = (s5["joints"][0].as_f64().expect("n") - s4["joints"][0].as_f64().expect("n")) / 0.2;
-    assert_eq!(v0, d);
+    assert_eq!(
+        s0["accelerations"],
+        json!([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    );
+    // Velocities and accelerations are the executable motion's at each sample time. Any
+    // motion with |a| ≤ A between two samples moves by Δq with
+    // |Δq/Ts − (v₀+v₁)/2| ≤ A·Ts/4 (the trapezoid rule's error bound), so velocities that
+    // are not the motion's, or accelerations over the limit, fail here.
+    let robot = library().get("kuka-iiwa7-r800").expect("built-in");
+    let num = |x: &Value| x.as_f64().expect("number");
+    let samples = v["samples"].as_array().expect("samples");
+    for pair in samples.windows(2) {
+        for (j, joint) in robot.joints().iter().enumerate() {
+            let dq = num(&pair[1]["joints"][j]) - num(&pair[0]["joints"][j]);
+            let mean = (num(&pair[0]["velocities"][j]) + num(&pair[1]["velocities"][j])) / 2.0;
+            let bound = joint.max_acceleration * 0.2 / 4.0;
+            assert!(
+                (dq / 0.2 - mean).abs() <= bound + 1e-12,
+                "joint {j}: {dq} vs {mean}"
+            );
+            assert!(num(&pair[1]["accelerations"][j]).abs() <= joint.max_acceleration);
+        }
+    }
 }
 
 #[test]
@@ -454,7 +471,10 @@ proptest! {
         seed in any::<u64>(),
         algorithm in 0..6usize,
     ) {
-        let mut req = numbers_request(h, w_frac * h, omega, q, 1e-4);
+        // The limit may change no faster than half the acceleration limit allows
+        // (|w·ω| ≤ A/2, about 3.3 rad/s² for the iiwa's slowest-accelerating joint).
+        let w = w_frac * h.min(3.0 / omega.max(1e-9));
+        let mut req = numbers_request(h, w, omega, q, 1e-4);
         req["solver"]["seed"] = json!(seed);
         if algorithm > 0 {
             let name = basplan::solve::Algorithm::ALL[algorithm].name();

@@ -4,26 +4,10 @@
 
 use crate::support::api::{client, get_json, invalid, post};
 use crate::support::oracle::{self, Arm};
-use crate::support::requests::{BUILT_IN_IDS, data, library};
+use crate::support::requests::{BUILT_IN_IDS, data, library, small_circle};
 use crate::support::server::{Server, config};
-use nalgebra::Vector3;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
-
-/// A 5 cm circle that starts where the robot's start configuration puts the end
-/// effector, in the plane of `a` and `b`, over 4 s at 20 ms.
-fn small_circle(robot: Value, start: Vector3<f64>, a: [f64; 3], b: [f64; 3]) -> Value {
-    let r = 0.025;
-    let center = start - Vector3::from(a) * r;
-    json!({
-        "robot": robot,
-        "path": {"type": "circle", "center": [center.x, center.y, center.z], "diameter": 2.0 * r, "a": a, "b": b},
-        "duration": 4.0,
-        "sample_interval": 0.02,
-        "velocity_limit": {"h": 0.5, "w": 0.1, "omega": 1.0},
-        "solver": {"seed": 11}
-    })
-}
 
 /// POSTs a plan that must succeed, checks the served plan with the oracle, and holds
 /// the oracle's own error to 1e-4 m.
@@ -135,14 +119,21 @@ fn prismatic_and_continuous_joints_plan_in_every_solver() {
         .filter(|e| e["type"] == "setpoints")
         .flat_map(|e| e["setpoints"].as_array().cloned().unwrap_or_default());
     let mut count = 0;
+    let mut t_last = 0.0;
     for sp in setpoints {
         let lift = sp["joints"][0].as_f64().expect("lift");
         assert!((-0.3..=0.3).contains(&lift), "{sp}");
+        t_last = sp["t"].as_f64().expect("t");
         count += 1;
     }
-    assert_eq!(
-        count, 801,
-        "t = 0 to 4 s at 5 ms; the rest setpoint comes in `end`"
+    // Every 5 ms from 0 until the motion is at rest (the plan's 4 s and its stop), then
+    // the final setpoint in `end`.
+    let header = &events[0];
+    assert_eq!(count + 1, header["setpoints"].as_u64().expect("count"));
+    let rest_from = header["rest_from"].as_f64().expect("rest_from");
+    assert!(
+        rest_from > 4.0 && (t_last - rest_from).abs() < 1e-9,
+        "{header}"
     );
     let robots = get_json(&server, "/v1/robots");
     assert!(

@@ -1,8 +1,10 @@
 //! Setpoint streams over a real socket: resume with Last-Event-ID, pacing, resampling
-//! within the limits, the final setpoint at rest, NDJSON against SSE, a slow consumer
+//! executable at any interval (checked by the motion oracle), NDJSON against SSE, a slow consumer
 //! aborted while another stream keeps time, the WebSocket window / hold / resume /
 //! stop, plan-as-you-stream, the stream limit, bad parameters, and shutdown.
 
+use crate::support::motion_oracle::assert_motion;
+use crate::support::oracle;
 use crate::support::server::{Server, config, paper_case2};
 use crate::support::stream_client::{StreamResponse, request};
 use basplan::http::{Config, StreamConfig};
@@ -138,70 +140,57 @@ fn ndjson_carries_the_same_events_as_sse() {
     assert_eq!(bad.status, 406);
 }
 
-/// The limit in force integrated over `[a, b]`, from the plan's own per-sample limits
-/// (the limit of the step into sample k holds on `[t_{k-1}, t_k)`).
-fn allowance(plan: &Value, a: f64, b: f64, joint: usize) -> f64 {
-    let ts = plan["sample_interval"].as_f64().expect("ts");
-    let samples = plan["samples"].as_array().expect("samples");
-    let mut sum = 0.0;
-    for (k, sample) in samples.iter().enumerate().skip(1) {
-        let (lo, hi) = ((k - 1) as f64 * ts, k as f64 * ts);
-        let overlap = (b.min(hi) - a.max(lo)).max(0.0);
-        sum += overlap * sample["velocity_limit"][joint].as_f64().expect("limit");
-    }
-    sum
+/// The paper's KUKA case over `duration` seconds, rest to rest (the default law).
+fn kuka_rest_to_rest(duration: f64) -> Value {
+    let mut req = kuka(duration);
+    req.as_object_mut().expect("object").remove("timing");
+    req
 }
 
 #[test]
-fn resampled_output_obeys_position_and_velocity_limits() {
+fn resampled_output_is_executable_at_any_interval() {
     let server = Server::start(stream_config());
-    let (id, plan) = stored_plan(&server, &kuka(6.0));
-    let robot: Value =
-        serde_json::from_str(&open(&server, "/v1/robots/kuka-iiwa7-r800", &[]).text())
-            .expect("robot");
-    let joints = robot["joints"].as_array().expect("joints");
-    let samples = plan["samples"].as_array().expect("samples");
-    let last_planned = floats(&samples[samples.len() - 1]["joints"]);
-    // 1 ms and 4 ms divide the 0.2 s sample interval; 3 ms does not, so its steps
-    // straddle samples.
-    for interval in [0.001, 0.004, 0.003] {
-        let path = format!("/v1/plans/{id}/stream?pace=asap&interval={interval}&batch=100");
-        let sp = setpoints(&events(open(&server, &path, &[])));
-        assert!(sp.len() as f64 >= 6.0 / interval);
-        for w in sp.windows(2) {
-            let (a, b) = (&w[0], &w[1]);
-            let (ta, tb) = (a["t"].as_f64().expect("t"), b["t"].as_f64().expect("t"));
-            let (qa, qb) = (floats(&a["joints"]), floats(&b["joints"]));
-            for i in 0..qb.len() {
-                let (lo, hi) = (
-                    joints[i]["min"].as_f64().expect("min"),
-                    joints[i]["max"].as_f64().expect("max"),
-                );
-                assert!(qb[i] >= lo && qb[i] <= hi, "joint {i} at t={tb}");
-                let step = (qb[i] - qa[i]).abs();
-                let allowed = allowance(&plan, ta, tb.min(6.0), i);
-                assert!(
-                    step <= allowed * (1.0 + 1e-9),
-                    "interval {interval}: joint {i} moves {step} over [{ta}, {tb}], allowed {allowed}"
-                );
+    let arm = oracle::built_in("kuka-iiwa7-r800");
+    for req in [kuka(6.0), kuka_rest_to_rest(6.0)] {
+        let (id, plan) = stored_plan(&server, &req);
+        // 1 ms and 4 ms divide the 0.2 s sample interval; 3 ms does not, so its steps
+        // straddle samples.
+        for interval in [0.001, 0.004, 0.003] {
+            let path = format!("/v1/plans/{id}/stream?pace=asap&interval={interval}&batch=100");
+            let evs = events(open(&server, &path, &[]));
+            let sp = setpoints(&evs);
+            assert_eq!(
+                sp.len() as u64,
+                evs[0].1["setpoints"].as_u64().expect("count")
+            );
+            assert!(sp.len() as f64 >= 6.0 / interval);
+            assert_motion(&req, &arm, &sp);
+        }
+        // At the plan's own interval the setpoints fall on the samples and carry the
+        // executable motion's state there, as the plan reports it.
+        let sp = setpoints(&events(open(
+            &server,
+            &format!("/v1/plans/{id}/stream?pace=asap&batch=1000"),
+            &[],
+        )));
+        let samples = plan["samples"].as_array().expect("samples");
+        for (k, s) in samples.iter().enumerate().skip(1) {
+            assert_eq!(sp[k]["t"], s["t"]);
+            assert_eq!(sp[k]["velocities"], s["velocities"], "sample {k}");
+            assert_eq!(sp[k]["accelerations"], s["accelerations"], "sample {k}");
+        }
+        // Rest to rest, the motion goes through every sample.
+        if req.get("timing").is_none() {
+            for (k, s) in samples.iter().enumerate() {
+                let (a, b) = (floats(&sp[k]["joints"]), floats(&s["joints"]));
+                let gap = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                assert!(gap <= 1e-9, "sample {k}: the motion passes {gap} rad away");
             }
         }
-        // The stream ends at rest, at the plan's last position.
-        let end = sp.last().expect("end");
-        assert_eq!(floats(&end["joints"]), last_planned);
-        assert!(floats(&end["velocities"]).iter().all(|&v| v == 0.0));
-        let before = &sp[sp.len() - 2];
-        assert!((before["t"].as_f64().expect("t") - 6.0).abs() < 1e-9);
-        assert_eq!(floats(&before["joints"]), last_planned);
-    }
-    // At the plan's own interval the setpoints are the plan's samples exactly.
-    let sp = setpoints(&events(open(
-        &server,
-        &format!("/v1/plans/{id}/stream?pace=asap&batch=1000"),
-        &[],
-    )));
-    for (k, s) in samples.iter().enumerate() {
-        assert_eq!(sp[k]["joints"], s["joints"]);
     }
 }
 
@@ -211,10 +200,11 @@ fn resampled_output_obeys_position_and_velocity_limits() {
 /// setpoint on time by the server's schedule is on time by this measure too, so the
 /// lateness bound cannot fail spuriously on a loaded machine. Pacing is checked once, on
 /// the last setpoint, with a slack far below the stream's length.
-fn assert_paced(resp: StreamResponse, lead: f64) -> usize {
+fn assert_paced(resp: StreamResponse, lead: f64) -> (u64, u64) {
     let evs = events(resp);
+    let announced = evs[0].1["setpoints"].as_u64().expect("count");
     let start = evs[0].2;
-    let mut n = 0;
+    let mut n = 0u64;
     let mut last = (0.0, 0.0);
     for (_, e, at) in &evs[1..] {
         let batch = match e["type"].as_str() {
@@ -238,7 +228,7 @@ fn assert_paced(resp: StreamResponse, lead: f64) -> usize {
         arrived >= t - lead - 0.2,
         "the last setpoint (t = {t} s) arrived {arrived} s after the header: not paced"
     );
-    n
+    (n, announced)
 }
 
 #[test]
@@ -250,7 +240,10 @@ fn realtime_pacing_sends_each_setpoint_lead_ahead_of_its_time() {
         &format!("/v1/plans/{id}/stream?interval=0.02&lead=0.5"),
         &[],
     );
-    assert_eq!(assert_paced(resp, 0.5), 82);
+    let (sent, announced) = assert_paced(resp, 0.5);
+    // Every 20 ms over the plan's 1.6 s and its stop, and the final setpoint.
+    assert_eq!(sent, announced);
+    assert!(sent > 81, "{sent}");
 }
 
 #[test]
@@ -278,7 +271,9 @@ fn a_slow_consumer_is_aborted_while_another_stream_keeps_time() {
     server.wait_until("the slow stream is aborted", |s| {
         s.metric_with("basplan_streams_ended_total", "how=\"too_slow\"") >= 1.0
     });
-    assert_eq!(timely.join().expect("timely stream"), 102);
+    let (sent, announced) = timely.join().expect("timely stream");
+    assert_eq!(sent, announced);
+    assert!(sent > 101, "{sent}");
     // What the slow client does read is gap-free and ends with the abort.
     let mut next = 0;
     let mut last = None;
@@ -319,7 +314,11 @@ fn plan_as_you_stream_then_replay_the_stored_plan() {
     evs.extend(events(resp));
     assert_eq!(evs.last().expect("end").1["type"], "end");
     let live = setpoints(&evs);
-    assert_eq!(live.len(), 302);
+    assert_eq!(
+        live.len() as u64,
+        evs[0].1["setpoints"].as_u64().expect("count")
+    );
+    assert!(live.len() > 301, "3 s at 10 ms and the stop");
     // Stored under the header's id, and replayed identically.
     let stored = open(&server, &location, &[]);
     assert_eq!(stored.status, 200);
@@ -359,7 +358,7 @@ fn bad_stream_parameters_are_named_problems() {
         ("pace=fast", "/query/pace"),
         ("window=0", "/query/window"),
         ("speed=2", "/query/speed"),
-        // 3 s at 1 ms is 3,002 setpoints, past this server's 1,000.
+        // 3 s at 1 ms is over 3,000 setpoints, past this server's 1,000.
         ("interval=0.001", "/query/interval"),
     ];
     for (query, pointer) in cases {
@@ -587,12 +586,18 @@ fn websocket_resumes_after_last_event_id_and_ends_at_rest() {
     );
     with_socket(&url, |mut ws, header| async move {
         assert_eq!(header["first_seq"], 3);
-        assert_eq!(read_setpoints(&mut ws, 3).await, vec![3, 4, 5]);
+        let last = header["setpoints"].as_u64().expect("count") - 1;
+        let n = (last - 3) as usize;
+        assert_eq!(
+            read_setpoints(&mut ws, n).await,
+            (3..last).collect::<Vec<_>>()
+        );
         let end = next_json(&mut ws, Duration::from_secs(10))
             .await
             .expect("end");
         assert_eq!(end["type"], "end");
-        assert_eq!(end["seq"], 6);
+        assert_eq!(end["seq"], last);
         assert_eq!(end["setpoint"]["velocities"], json!(vec![0.0; 7]));
+        assert_eq!(end["setpoint"]["accelerations"], json!(vec![0.0; 7]));
     });
 }

@@ -1,18 +1,23 @@
-//! `POST /v1/plans` and `GET /v1/plans/{id}`: translate between HTTP and the planner.
+//! `POST /v1/plans`, `GET /v1/plans/{id}` and its ROS `joint_trajectory`: translate
+//! between HTTP and the planner.
 
+use crate::ValidationError;
 use crate::http::AppState;
 use crate::http::extract::Body;
+use crate::http::extract::query;
 use crate::http::negotiate::Format;
-use crate::http::openapi::{ListErrors, PlanErrors, ReadPlanErrors};
+use crate::http::openapi::{JointTrajectoryErrors, ListErrors, PlanErrors, ReadPlanErrors};
 use crate::http::problem::{Problem, ProblemType};
+use crate::setpoints::{JointTrajectory, JointTrajectoryError, joint_trajectory};
 use crate::solve::Algorithm;
 use crate::task::PlanRequest;
 use crate::trajectory::{PlanBody, Trajectory};
+use crate::validation::Problems;
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Plan a trajectory.
@@ -133,17 +138,76 @@ pub async fn get_plan(
     format: Format,
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
-    let traj = st.store.get(&id).ok_or_else(|| {
+    let traj = stored(&st, &id)?;
+    // Rendering a long plan takes a while; keep it off the runtime's threads.
+    tokio::task::spawn_blocking(move || render(&traj, Some(&id), format))
+        .await
+        .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
+}
+
+/// The stored plan `id`, or a 404 that says why it may be gone.
+fn stored(st: &AppState, id: &str) -> Result<Arc<Trajectory>, Problem> {
+    st.store.get(id).ok_or_else(|| {
         Problem::new(ProblemType::NotFound, format!(
             "no stored plan has id '{id}'; plans are evicted oldest first past {} plans or {} bytes",
             st.store.bounds().max_plans,
             st.store.bounds().max_bytes
         ))
-    })?;
-    // Rendering a long plan takes a while; keep it off the runtime's threads.
-    tokio::task::spawn_blocking(move || render(&traj, Some(&id), format))
-        .await
-        .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
+    })
+}
+
+/// Query parameters of `GET /v1/plans/{id}/joint_trajectory`.
+#[derive(Debug, Default, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct JointTrajectoryQuery {
+    /// Time between points (s), 0.001 to 10; default the plan's sample interval.
+    #[param(minimum = 0.001, maximum = 10.0)]
+    interval: Option<f64>,
+}
+
+/// A stored plan as a ROS 2 `trajectory_msgs/JointTrajectory`.
+///
+/// The executable motion at `interval` (default the plan's Ts), as JSON in the message's
+/// own shape (rosbridge's and `rclpy`'s): `joint_names`, and `points` of `positions`,
+/// `velocities`, `accelerations` and `time_from_start` `{sec, nanosec}`. It starts and
+/// ends at rest, every point within the robot's limits: a ROS 2 bridge can hand it to a
+/// `joint_trajectory_controller` unchanged. At most 200,000 points.
+#[utoipa::path(
+    get,
+    path = "/plans/{id}/joint_trajectory",
+    tag = "plans",
+    params(("id" = String, Path, description = "Plan id from Location"), JointTrajectoryQuery),
+    responses(
+        (status = 200, description = "The trajectory message", body = JointTrajectory),
+        JointTrajectoryErrors
+    ),
+    security((), ("bearer" = []))
+)]
+pub async fn get_joint_trajectory(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+    RawQuery(raw): RawQuery,
+) -> Result<Response, Problem> {
+    let q: JointTrajectoryQuery = query(raw.as_deref())?;
+    let mut p = Problems::default();
+    let interval = q
+        .interval
+        .and_then(|v| p.number("/query/interval", v, 0.001, 10.0));
+    p.finish()?;
+    let traj = stored(&st, &id)?;
+    tokio::task::spawn_blocking(move || {
+        let message = joint_trajectory(&traj, interval).map_err(|e| match e {
+            JointTrajectoryError::TooLong { .. } => {
+                Problem::from(ValidationError::one("/query/interval", e.to_string()))
+            }
+            JointTrajectoryError::Fault(f) => Problem::internal(f.to_string()),
+        })?;
+        let bytes = serde_json::to_vec(&message).map_err(|e| Problem::internal(e.to_string()))?;
+        Ok(([(header::CONTENT_TYPE, "application/json")], bytes).into_response())
+    })
+    .await
+    .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
 }
 
 /// The plan as a response body in `format`. CPU work: callers run it off the runtime.

@@ -3,6 +3,7 @@
 
 use crate::http::AppState;
 use crate::http::extract::Body;
+use crate::http::extract::query;
 use crate::http::negotiate::{best, not_acceptable};
 use crate::http::openapi::{CreateStreamErrors, StreamErrors, WebSocketErrors};
 use crate::http::pool::SolveError;
@@ -11,7 +12,8 @@ use crate::http::store::new_id;
 use crate::http::stream::driver::{Control, Io, Open, Source, Stream};
 use crate::http::stream::event::{Encoding, Event, StreamHeader, Units};
 use crate::http::stream::sink::Sink;
-use crate::http::stream::{StreamOptions, live, parse_query};
+use crate::http::stream::{StreamOptions, StreamQuery, live};
+use crate::motion::MotionSpec;
 use crate::robot::Unit;
 use crate::setpoints::{Cursor, Grid, Guard};
 use crate::task::PlanRequest;
@@ -52,14 +54,15 @@ use tokio_stream::wrappers::ReceiverStream;
 pub async fn stream_plan(
     State(st): State<AppState>,
     Path(id): Path<String>,
-    RawQuery(query): RawQuery,
+    RawQuery(raw): RawQuery,
     headers: HeaderMap,
 ) -> Result<Response, Problem> {
     let encoding = body_encoding(&headers)?;
     let last_event_id = headers.get("last-event-id").and_then(|v| v.to_str().ok());
-    let options = parse_query(query.as_deref())?.validate(&st.config.streams, last_event_id)?;
+    let options =
+        query::<StreamQuery>(raw.as_deref())?.validate(&st.config.streams, last_event_id)?;
     let traj = stored(&st, &id)?;
-    let grid = options.grid(traj.sample_interval(), traj.len(), &st.config.streams)?;
+    let grid = options.grid(traj.motion(), &st.config.streams)?;
     if options.after == Some(grid.last_seq()) {
         return Ok(StatusCode::NO_CONTENT.into_response());
     }
@@ -90,13 +93,13 @@ pub async fn stream_plan(
 )]
 pub async fn create_stream(
     State(st): State<AppState>,
-    RawQuery(query): RawQuery,
+    RawQuery(raw): RawQuery,
     headers: HeaderMap,
     Body(request): Body<PlanRequest>,
 ) -> Result<Response, Problem> {
     let encoding = body_encoding(&headers)?;
     let config = &st.config.streams;
-    let options = parse_query(query.as_deref())?.validate(config, None)?;
+    let options = query::<StreamQuery>(raw.as_deref())?.validate(config, None)?;
     if options.after.is_some() {
         return Err(ValidationError::one(
             "/query/last_event_id",
@@ -105,7 +108,8 @@ pub async fn create_stream(
         .into());
     }
     let task = st.task(request).await??;
-    let grid = options.grid(task.sample_interval(), task.samples(), config)?;
+    let spec = task.motion_spec();
+    let grid = options.grid(&spec, config)?;
     let open = take_slot(&st)?;
     let worker = st.pool.reserve()?;
     let id = new_id();
@@ -115,13 +119,13 @@ pub async fn create_stream(
         robot.id(),
         robot.joint_names(),
         &robot.joint_units(),
-        &grid,
+        (&grid, &spec),
         &options,
         None,
     );
     let stream = Stream {
-        cursor: Cursor::new(grid, Guard::new(robot.joint_limits()), None),
-        source: live::source(task, worker, st.store.clone(), id.clone()),
+        cursor: Cursor::new(grid, Guard::new(spec.clone()), None),
+        source: live::source(task, spec, worker, st.store.clone(), id.clone()),
         header,
         options,
         config: config.clone(),
@@ -159,12 +163,12 @@ pub async fn create_stream(
 pub async fn stream_plan_ws(
     State(st): State<AppState>,
     Path(id): Path<String>,
-    RawQuery(query): RawQuery,
+    RawQuery(raw): RawQuery,
     upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> Result<Response, Problem> {
-    let options = parse_query(query.as_deref())?.validate(&st.config.streams, None)?;
+    let options = query::<StreamQuery>(raw.as_deref())?.validate(&st.config.streams, None)?;
     let traj = stored(&st, &id)?;
-    let grid = options.grid(traj.sample_interval(), traj.len(), &st.config.streams)?;
+    let grid = options.grid(traj.motion(), &st.config.streams)?;
     let upgrade =
         upgrade.map_err(|r| Problem::new(ProblemType::WebsocketRequired, r.body_text()))?;
     let window = Some(options.window);
@@ -270,7 +274,7 @@ fn header(
     robot: &str,
     joint_names: Vec<String>,
     joint_units: &[Unit],
-    grid: &Grid,
+    (grid, spec): (&Grid, &MotionSpec),
     options: &StreamOptions,
     window: Option<u64>,
 ) -> StreamHeader {
@@ -282,6 +286,9 @@ fn header(
         interval: grid.interval(),
         sample_interval: grid.sample_interval(),
         setpoints: grid.len(),
+        rest_from: grid.rest_from(),
+        max_accelerations: spec.acceleration.clone(),
+        max_jerks: spec.jerk.clone(),
         first_seq: options.after.map_or(0, |a| a + 1),
         batch: options.batch,
         pace: options.pace,
@@ -304,16 +311,12 @@ fn stored_stream(
         traj.robot(),
         traj.joint_names().to_vec(),
         traj.joint_units(),
-        &grid,
+        (&grid, traj.motion()),
         &options,
         window,
     );
     Ok(Stream {
-        cursor: Cursor::new(
-            grid,
-            Guard::new(traj.joint_limits().to_vec()),
-            options.after,
-        ),
+        cursor: Cursor::new(grid, Guard::new(traj.motion().clone()), options.after),
         source: Source::Stored(traj),
         header,
         options,

@@ -49,8 +49,8 @@ pub enum Source {
     Stored(Arc<Trajectory>),
     /// A plan still being solved.
     Live {
-        /// Samples so far.
-        samples: GrowingSamples,
+        /// Samples so far (boxed: the motion builder is large next to an `Arc`).
+        samples: Box<GrowingSamples>,
         /// From the solve.
         feed: mpsc::UnboundedReceiver<Feed>,
         /// Whether the plan is done and stored.
@@ -64,7 +64,7 @@ impl Source {
     fn samples(&self) -> &dyn SamplesRef {
         match self {
             Source::Stored(t) => t.as_ref(),
-            Source::Live { samples, .. } => samples,
+            Source::Live { samples, .. } => samples.as_ref(),
         }
     }
 
@@ -224,7 +224,7 @@ impl Stream {
         }
         send(
             sink,
-            &Event::Header(self.header.clone()),
+            &Event::Header(Box::new(self.header.clone())),
             Instant::now() + lag,
         )
         .await?;
@@ -397,33 +397,21 @@ mod tests {
     use super::*;
     use crate::http::stream::Pace;
     use crate::http::stream::event::{Encoding, Units};
-    use crate::robot::{JointRange, Unit};
+    use crate::motion::MotionSpec;
+    use crate::robot::Unit;
     use crate::setpoints::{Grid, Guard};
-    use crate::solve::Algorithm;
-    use crate::trajectory::Header;
-    use nalgebra::Vector3;
     use serde_json::Value;
     use std::time::Duration;
     use tokio::sync::Semaphore;
 
-    /// One joint at 0.5 rad/s (limit 1 rad/s), Ts = 0.1 s, 11 samples; from sample
-    /// `jump` on, a fault adds 0.5 rad: a step the limit does not allow.
+    /// One joint at 0.5 rad/s (limit 1 rad/s), Ts = 0.1 s, 11 samples; the motion's
+    /// state at sample `jump` corrupted by 0.5 rad: a step no limit allows.
     fn trajectory(jump: usize) -> Arc<Trajectory> {
-        let mut t = Trajectory::with_capacity(
-            Header {
-                robot: "test".into(),
-                joint_names: vec!["J1".into()],
-                joint_units: vec![Unit::Rad],
-                algorithm: Algorithm::Bas,
-                seed: 0,
-                sample_interval: 0.1,
-                joint_limits: vec![RANGE],
-            },
-            11,
-        );
-        for k in 0..11 {
-            let q = 0.05 * k as f64 + if k >= jump { 0.5 } else { 0.0 };
-            t.push(&[q], Vector3::zeros(), Vector3::zeros(), &[1.0], false);
+        let samples: Vec<Vec<f64>> = (0..11).map(|k| vec![0.05 * k as f64]).collect();
+        let mut t = Trajectory::of_joints(&samples, 0.1, 1.0);
+        if jump < 11 {
+            let q = t.state(jump).q[0];
+            t.corrupt_state(jump, 0, q + 0.5);
         }
         Arc::new(t)
     }
@@ -439,15 +427,10 @@ mod tests {
         }
     }
 
-    const RANGE: JointRange = JointRange {
-        min: -5.0,
-        max: 5.0,
-    };
-
-    fn stream(source: Source, grid: Grid, options: StreamOptions) -> Stream {
+    fn stream(source: Source, spec: &MotionSpec, grid: Grid, options: StreamOptions) -> Stream {
         let metrics = Arc::new(Metrics::new().expect("metrics"));
         Stream {
-            cursor: Cursor::new(grid, Guard::new(vec![RANGE]), None),
+            cursor: Cursor::new(grid, Guard::new(spec.clone()), None),
             source,
             header: StreamHeader {
                 plan_id: "p".into(),
@@ -457,6 +440,9 @@ mod tests {
                 interval: grid.interval(),
                 sample_interval: 0.1,
                 setpoints: grid.len(),
+                rest_from: grid.rest_from(),
+                max_accelerations: spec.acceleration.clone(),
+                max_jerks: spec.jerk.clone(),
                 first_seq: 0,
                 batch: 1,
                 pace: options.pace,
@@ -500,8 +486,15 @@ mod tests {
     #[tokio::test]
     async fn an_injected_fault_aborts_before_the_bad_setpoint_is_sent() {
         let traj = trajectory(6);
-        let grid = Grid::new(0.1, 11, 0.1);
-        let evs = events(stream(Source::Stored(traj), grid, options(Pace::Asap, 100))).await;
+        let spec = traj.motion().clone();
+        let grid = Grid::new(&spec, 0.1);
+        let evs = events(stream(
+            Source::Stored(traj),
+            &spec,
+            grid,
+            options(Pace::Asap, 100),
+        ))
+        .await;
         let sent: Vec<u64> = evs
             .iter()
             .filter(|e| e["type"] == "setpoints")
@@ -526,14 +519,15 @@ mod tests {
         // Sample 0 only; the solve then never delivers another one.
         feed_tx.send(Feed::Sample(vec![0.0, 1.0])).expect("feed");
         let idle = AbortOnDropHandle::new(tokio::spawn(std::future::pending::<()>()));
+        let spec = trajectory(11).motion().clone();
         let source = Source::Live {
-            samples: GrowingSamples::new(0.1, 1),
+            samples: Box::new(GrowingSamples::new(spec.clone())),
             feed,
             finished: false,
             _solve: idle,
         };
-        let grid = Grid::new(0.1, 11, 0.1);
-        let evs = events(stream(source, grid, options(Pace::Realtime, 20))).await;
+        let grid = Grid::new(&spec, 0.1);
+        let evs = events(stream(source, &spec, grid, options(Pace::Realtime, 20))).await;
         assert_eq!(evs[1]["type"], "setpoints");
         assert_eq!(evs[1]["seq"], 0);
         let last = evs.last().expect("abort");

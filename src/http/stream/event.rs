@@ -45,7 +45,10 @@ pub struct Units {
     pub joints: String,
     /// Unit of `velocities`: `rad/s`, `m/s` or `per_joint`.
     pub velocities: String,
-    /// Unit of each joint's position, base first (velocities are per second).
+    /// Unit of `accelerations`: `rad/s²`, `m/s²` or `per_joint`.
+    pub accelerations: String,
+    /// Unit of each joint's position, base first (velocities are per second,
+    /// accelerations per second squared).
     pub per_joint: Vec<Unit>,
 }
 
@@ -55,16 +58,21 @@ const PER_JOINT: &str = "per_joint";
 impl Units {
     /// The units of a robot whose joints' positions are in `per_joint`.
     pub fn of_joints(per_joint: &[Unit]) -> Self {
-        let (joints, velocities) = match per_joint.first() {
+        let (joints, velocities, accelerations) = match per_joint.first() {
             Some(&u) if per_joint.iter().all(|&p| p == u) => {
-                (u.symbol().to_owned(), format!("{u}/s"))
+                (u.symbol().to_owned(), format!("{u}/s"), format!("{u}/s²"))
             }
-            _ => (PER_JOINT.to_owned(), PER_JOINT.to_owned()),
+            _ => (
+                PER_JOINT.to_owned(),
+                PER_JOINT.to_owned(),
+                PER_JOINT.to_owned(),
+            ),
         };
         Self {
             t: "s",
             joints,
             velocities,
+            accelerations,
             per_joint: per_joint.to_vec(),
         }
     }
@@ -87,6 +95,14 @@ pub struct StreamHeader {
     pub sample_interval: f64,
     /// Setpoints in the whole stream, the final one at rest included.
     pub setpoints: u64,
+    /// Time from which the motion is at rest (s): the plan's end plus its stop. A
+    /// setpoint lies on it; the final one repeats its state one `interval` later.
+    pub rest_from: f64,
+    /// Per joint, the acceleration limit the motion keeps (rad/s², m/s²): the robot's,
+    /// scaled by the request.
+    pub max_accelerations: Vec<f64>,
+    /// Per joint, the jerk limit the motion keeps (rad/s³, m/s³).
+    pub max_jerks: Vec<f64>,
     /// Sequence number of the first setpoint this connection sends.
     pub first_seq: u64,
     /// Setpoints per `setpoints` event.
@@ -105,7 +121,7 @@ pub struct StreamHeader {
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum Event {
     /// What follows; sent first.
-    Header(StreamHeader),
+    Header(Box<StreamHeader>),
     /// A batch of setpoints in sequence.
     Setpoints {
         /// The last sequence number in the batch.

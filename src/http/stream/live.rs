@@ -8,6 +8,7 @@ use crate::Task;
 use crate::http::pool::Reservation;
 use crate::http::problem::Problem;
 use crate::http::store::PlanStore;
+use crate::motion::MotionSpec;
 use crate::setpoints::GrowingSamples;
 use std::sync::Arc;
 use tokio::sync::mpsc;
@@ -15,8 +16,14 @@ use tokio_util::task::AbortOnDropHandle;
 
 /// Starts solving `task` on `worker` and returns the stream source it feeds; the plan is
 /// stored as `id` in `store` when done.
-pub(crate) fn source(task: Task, worker: Reservation, store: Arc<PlanStore>, id: String) -> Source {
-    let samples = GrowingSamples::new(task.sample_interval(), task.robot().dof());
+pub(crate) fn source(
+    task: Task,
+    spec: MotionSpec,
+    worker: Reservation,
+    store: Arc<PlanStore>,
+    id: String,
+) -> Source {
+    let samples = GrowingSamples::new(spec);
     let (feed_tx, feed) = mpsc::unbounded_channel();
     let done_tx = feed_tx.clone();
     let solve = tokio::spawn(async move {
@@ -34,7 +41,7 @@ pub(crate) fn source(task: Task, worker: Reservation, store: Arc<PlanStore>, id:
         let _ = done_tx.send(Feed::Done(result.map_err(|e| Problem::from(e).detail)));
     });
     Source::Live {
-        samples,
+        samples: Box::new(samples),
         feed,
         finished: false,
         _solve: AbortOnDropHandle::new(solve),

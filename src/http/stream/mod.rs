@@ -14,6 +14,7 @@ pub(crate) mod pacer;
 pub(crate) mod schedule;
 pub(crate) mod sink;
 
+use crate::motion::MotionSpec;
 use crate::setpoints::Grid;
 use crate::validation::{Count, Problems};
 use crate::{FieldError, ValidationError};
@@ -72,9 +73,9 @@ pub enum Pace {
 #[serde(deny_unknown_fields)]
 #[into_params(parameter_in = Query)]
 pub struct StreamQuery {
-    /// Output period (s), 0.001 to 10; default the plan's sample interval. Between
-    /// samples the plan is interpolated on straight lines, which keeps every output step
-    /// within the position limits and the velocity limit in force.
+    /// Output period (s), 0.001 to 10; default the plan's sample interval. The setpoints
+    /// sample the executable motion (continuous in position, velocity and acceleration,
+    /// within every limit) at this period.
     #[param(minimum = 0.001, maximum = 10.0)]
     interval: Option<f64>,
     /// Setpoints per event, 1 to 1000; default 1.
@@ -105,21 +106,6 @@ pub(crate) struct StreamOptions {
     pub window: u64,
     /// Resume after this sequence number.
     pub after: Option<u64>,
-}
-
-/// The query string as [`StreamQuery`], with the failing parameter named.
-pub(crate) fn parse_query(raw: Option<&str>) -> Result<StreamQuery, ValidationError> {
-    let de =
-        serde_urlencoded::Deserializer::new(form_urlencoded::parse(raw.unwrap_or("").as_bytes()));
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let pointer = if path == "." {
-            "/query".to_owned()
-        } else {
-            format!("/query/{path}")
-        };
-        ValidationError::one(pointer, e.into_inner().to_string())
-    })
 }
 
 impl StreamQuery {
@@ -179,12 +165,11 @@ impl StreamOptions {
     /// the resume point.
     pub(crate) fn grid(
         &self,
-        sample_interval: f64,
-        samples: usize,
+        spec: &MotionSpec,
         config: &StreamConfig,
     ) -> Result<Grid, ValidationError> {
-        let interval = self.interval.unwrap_or(sample_interval);
-        let grid = Grid::new(sample_interval, samples, interval);
+        let interval = self.interval.unwrap_or(spec.sample_interval);
+        let grid = Grid::new(spec, interval);
         let mut errors = Vec::new();
         if grid.len() > config.max_setpoints {
             errors.push(FieldError {

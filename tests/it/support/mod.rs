@@ -3,6 +3,7 @@
 //! its API and its streams.
 
 pub mod api;
+pub mod motion_oracle;
 pub mod oracle;
 pub mod requests;
 pub mod server;

@@ -111,14 +111,23 @@ fn place(xyz: [f64; 3], angles: [f64; 3]) -> Isometry3<f64> {
     Isometry3::from_parts(Translation3::new(xyz[0], xyz[1], xyz[2]), rpy(angles))
 }
 
-/// A joint's published limits, in rad or m.
+/// A joint's published limits, in rad or m (per second, s², s³).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limit {
     pub name: String,
+    pub prismatic: bool,
     pub min: f64,
     pub max: f64,
     pub max_speed: Option<f64>,
+    pub max_acceleration: f64,
+    pub max_jerk: f64,
 }
+
+/// The README's stated defaults for a joint that declares no acceleration or jerk
+/// (URDF without `joint_limits`): (acceleration, jerk) of a revolute and a prismatic
+/// joint.
+const DEFAULT_REVOLUTE: (f64, f64) = (5.0, 2500.0);
+const DEFAULT_PRISMATIC: (f64, f64) = (1.0, 500.0);
 
 /// A robot as the oracle knows it: its chain, its tool point and its joints' limits.
 #[derive(Debug, Clone)]
@@ -158,16 +167,55 @@ impl Arm {
         (self.pose(q) * Point3::origin()).coords
     }
 
+    /// Applies a `joint_limits.yaml`'s `joint_limits` map (ros2_control's meaning: each
+    /// limit where its `has_…` flag is true; the deceleration limit caps the
+    /// acceleration; position and speed only narrow).
+    pub fn apply_joint_limits(&mut self, entries: &Value) {
+        for l in &mut self.limits {
+            let Some(e) = entries.get(&l.name) else {
+                continue;
+            };
+            let given = |flag: &str, key: &str| {
+                (e.get(flag).and_then(Value::as_bool) == Some(true))
+                    .then(|| e[key].as_f64().expect("a number"))
+            };
+            if let Some(a) = given("has_acceleration_limits", "max_acceleration") {
+                l.max_acceleration = a;
+            }
+            if let Some(d) = given("has_deceleration_limits", "max_deceleration") {
+                l.max_acceleration = l.max_acceleration.min(d);
+            }
+            if let Some(j) = given("has_jerk_limits", "max_jerk") {
+                l.max_jerk = j;
+            }
+            if let Some(v) = given("has_velocity_limits", "max_velocity") {
+                l.max_speed = Some(l.max_speed.map_or(v, |u| u.min(v)));
+            }
+            if let (Some(lo), Some(hi)) = (
+                given("has_position_limits", "min_position"),
+                given("has_position_limits", "max_position"),
+            ) {
+                (l.min, l.max) = (l.min.max(lo), l.max.min(hi));
+            }
+        }
+    }
+
     /// The arm a request's `robot` member names or describes.
     pub fn of(robot: &Value) -> Arm {
         match robot {
             Value::String(id) => built_in(id),
-            Value::Object(o) if o.contains_key("urdf") => from_urdf(
-                o["urdf"].as_str().expect("urdf text"),
-                o.get("base_link").and_then(Value::as_str),
-                o.get("tip_link").and_then(Value::as_str),
-                o.get("tip_offset").map(point),
-            ),
+            Value::Object(o) if o.contains_key("urdf") => {
+                let mut arm = from_urdf(
+                    o["urdf"].as_str().expect("urdf text"),
+                    o.get("base_link").and_then(Value::as_str),
+                    o.get("tip_link").and_then(Value::as_str),
+                    o.get("tip_offset").map(point),
+                );
+                if let Some(entries) = o.get("joint_limits") {
+                    arm.apply_joint_limits(entries);
+                }
+                arm
+            }
             Value::Object(o) => {
                 // An inline robot file: the oracle knows the built-in chains by id.
                 let mut arm = built_in(o["id"].as_str().expect("id"));
@@ -216,9 +264,13 @@ pub fn file_limits(file: &Value) -> Vec<Limit> {
         .iter()
         .map(|j| Limit {
             name: j["name"].as_str().expect("name").to_owned(),
+            prismatic: false,
             min: either(j, "min_deg", "min_rad").expect("min"),
             max: either(j, "max_deg", "max_rad").expect("max"),
             max_speed: either(j, "max_speed_deg_s", "max_speed_rad_s"),
+            max_acceleration: either(j, "max_acceleration_deg_s2", "max_acceleration_rad_s2")
+                .unwrap_or(DEFAULT_REVOLUTE.0),
+            max_jerk: either(j, "max_jerk_deg_s3", "max_jerk_rad_s3").unwrap_or(DEFAULT_REVOLUTE.1),
         })
         .collect()
 }
@@ -347,11 +399,20 @@ pub fn from_urdf(text: &str, base: Option<&str>, tip: Option<&str>, tool: Option
                 } else {
                     Joint(j.xyz, j.rpy, j.axis)
                 });
+                let prismatic = kind == "prismatic";
+                let (max_acceleration, max_jerk) = if prismatic {
+                    DEFAULT_PRISMATIC
+                } else {
+                    DEFAULT_REVOLUTE
+                };
                 limits.push(Limit {
                     name: j.name,
+                    prismatic,
                     min,
                     max,
                     max_speed: (j.velocity > 0.0).then_some(j.velocity),
+                    max_acceleration,
+                    max_jerk,
                 });
             }
         }
@@ -362,8 +423,79 @@ pub fn from_urdf(text: &str, base: Option<&str>, tip: Option<&str>, tool: Option
     Arm { chain, limits }
 }
 
-/// The target of a request's path at sample `k`, time `t` (eq. 14 and the other kinds).
+/// The path time at time `t` under the request's time law, written from its definition
+/// (README, "Time laws"): `constant` is `τ = t`; `rest_to_rest` (the default, except for
+/// `samples` paths) moves at speed `c·(3u² − 2u³)` over each ramp of length `r` (`u` the
+/// fraction of the ramp gone, mirrored at the end) and `c` in between, `c` such that
+/// `τ(T) = T`. The speed is integrated here with Simpson's rule, exact for it.
+pub fn progress(request: &Value, t: f64) -> f64 {
+    let duration = request["duration"].as_f64().expect("duration");
+    let timing = request.get("timing");
+    let law = timing.and_then(|l| l["law"].as_str());
+    let samples_path = request["path"]["type"] == "samples";
+    if law == Some("constant") || (law.is_none() && samples_path) {
+        return t;
+    }
+    let ramp = timing
+        .and_then(|l| l.get("ramp"))
+        .and_then(Value::as_f64)
+        .unwrap_or((duration / 4.0).min(1.0));
+    let c = duration / (duration - ramp);
+    let speed = |x: f64| {
+        let u = if x < ramp {
+            x / ramp
+        } else if x > duration - ramp {
+            (duration - x) / ramp
+        } else {
+            1.0
+        };
+        c * (3.0 * u * u - 2.0 * u * u * u)
+    };
+    let t = t.clamp(0.0, duration);
+    // Simpson's rule on each stretch where the speed is one polynomial.
+    let simpson =
+        |a: f64, b: f64| (b - a) / 6.0 * (speed(a) + 4.0 * speed(0.5 * (a + b)) + speed(b));
+    let mut tau = 0.0;
+    let mut at = 0.0;
+    for edge in [ramp, duration - ramp, duration] {
+        let to = edge.min(t);
+        if to > at {
+            tau += simpson(at, to);
+            at = to;
+        }
+    }
+    tau
+}
+
+/// The target of a request's path at sample `k`, time `t` (eq. 14 and the other kinds,
+/// at the time law's progress).
 pub fn target(request: &Value, k: usize, t: f64) -> Vector3<f64> {
+    let tau = progress(request, t);
+    let ts = request["sample_interval"].as_f64().expect("Ts");
+    let path = &request["path"];
+    if path["type"] == "samples" {
+        let points: Vec<Vector3<f64>> = path["points"]
+            .as_array()
+            .expect("points")
+            .iter()
+            .map(|p| Vector3::from(point(p)))
+            .collect();
+        let u = tau / ts;
+        if (u - k as f64).abs() < 1e-9 {
+            return points[k.min(points.len() - 1)];
+        }
+        let j = (u.floor() as usize).min(points.len() - 1);
+        let frac = u - j as f64;
+        return match points.get(j + 1) {
+            Some(b) => points[j] + (b - points[j]) * frac,
+            None => points[j],
+        };
+    }
+    geometric(request, tau)
+}
+
+/// The path's point at path time `tau`.
+fn geometric(request: &Value, t: f64) -> Vector3<f64> {
     let path = &request["path"];
     let v = |key: &str| Vector3::from(point(&path[key]));
     let duration = request["duration"].as_f64().expect("duration");
@@ -403,7 +535,6 @@ pub fn target(request: &Value, k: usize, t: f64) -> Vector3<f64> {
             }
             points[points.len() - 1]
         }
-        "samples" => Vector3::from(point(&path["points"][k])),
         other => panic!("unknown path type {other}"),
     }
 }

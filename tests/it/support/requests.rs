@@ -2,7 +2,8 @@
 //! plan and its JSON body as the service would serve it.
 
 use basplan::{Limits, PlanRequest, RobotLibrary, Task, Trajectory};
-use serde_json::Value;
+use nalgebra::Vector3;
+use serde_json::{Value, json};
 use std::sync::atomic::AtomicBool;
 
 /// The built-in robots' ids, in library order.
@@ -62,9 +63,25 @@ pub fn with_solver(request: &Value, solver: Value) -> Value {
     r
 }
 
-/// The plan's JSON without the one wall-clock field.
+/// The plan's JSON without its wall-clock fields.
 pub fn without_timing(traj: &Trajectory) -> Value {
     let mut v = body(traj);
-    v["summary"]["solve_ms"] = serde_json::json!(0);
+    v["summary"]["solve_ms"] = json!(0);
+    v["summary"]["motion_ms"] = json!(0);
     v
+}
+
+/// A 5 cm circle that starts where the robot's start configuration puts the end
+/// effector, in the plane of `a` and `b`, over 4 s at 20 ms.
+pub fn small_circle(robot: Value, start: Vector3<f64>, a: [f64; 3], b: [f64; 3]) -> Value {
+    let r = 0.025;
+    let center = start - Vector3::from(a) * r;
+    json!({
+        "robot": robot,
+        "path": {"type": "circle", "center": [center.x, center.y, center.z], "diameter": 2.0 * r, "a": a, "b": b},
+        "duration": 4.0,
+        "sample_interval": 0.02,
+        "velocity_limit": {"h": 0.5, "w": 0.1, "omega": 1.0},
+        "solver": {"seed": 11}
+    })
 }

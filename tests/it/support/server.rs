@@ -15,6 +15,11 @@ pub struct Server {
 impl Server {
     /// Starts a server with `config` (its `bind` is replaced by a free loopback port).
     pub fn start(config: Config) -> Server {
+        Self::start_with(config, RobotLibrary::built_in().expect("library"))
+    }
+
+    /// [`Server::start`] with the robots of `library`.
+    pub fn start_with(config: Config, library: RobotLibrary) -> Server {
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let thread = std::thread::spawn(move || {
@@ -30,8 +35,7 @@ impl Server {
                 ready_tx
                     .send(listener.local_addr().expect("addr"))
                     .expect("send");
-                let state = http::AppState::new(config, RobotLibrary::built_in().expect("library"))
-                    .expect("state");
+                let state = http::AppState::new(config, library).expect("state");
                 http::serve(listener, state, async {
                     let _ = stopped.await;
                 })

@@ -1,26 +1,25 @@
-//! The time loop of Algorithm 1: for each step k → k+1, the box that the position limits
-//! and the velocity limit in force allow over one sample, a solver searching inside it,
-//! and the accept rule (within the error band, or better than the previous sample).
+//! The time loop of Algorithm 1: for each step k → k+1, the box that the limits allow
+//! over one sample (`sample_box.rs`: the paper's velocity box; for a rest-to-rest plan
+//! also acceleration, jerk and braking room), a solver searching inside it under the
+//! accept rule (`search.rs`). Alongside, the executable motion through the samples is
+//! built piece by piece ([`crate::motion`]) and measured (`figures.rs`).
 //!
-//! Unless the request turns `predict` off, each sample's search starts from the
-//! constant-velocity prediction `θ_k + (θ_k − θ_{k−1})` (clamped into the box) when that
-//! is closer to the target than `θ_k`. The paper starts from `θ_k`; starting from the
-//! prediction leaves the searcher only the path's curvature to correct, which cuts the
-//! evaluations per sample by about half and, because the search radius shrinks with the
-//! error, keeps a position-only objective from letting the redundant joints wander.
-//!
-//! The box is `θ_k ± Ts·limit_i(t_k)·(1 − MARGIN)` intersected with the position limits.
-//! The margin is a few parts per billion: it absorbs the rounding of `θ + s − θ`, so the
-//! reported `|θ̇| / limit` is at most 1 exactly rather than 1 + 1 ulp.
+//! Under the paper's constant law the loop is the paper's: its box, uniform search
+//! directions, every sample searched. A rest-to-rest plan, whose samples a controller
+//! must be able to follow at any sample interval, searches only the joint directions
+//! that move the end effector (`crate::solve` task directions) and changes each sample
+//! from its smooth prediction only as much as the error band demands.
 
-use crate::solve::{Budget, Objective};
+mod figures;
+mod sample_box;
+mod search;
+
+use crate::motion::MotionBuilder;
+use crate::solve::Objective;
 use crate::task::Task;
 use crate::trajectory::{Counters, Header, Trajectory};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-
-/// Relative shrink of the velocity box, to keep rounding inside the limit.
-const MARGIN: f64 = 4e-9;
 
 /// Why a plan did not finish.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
@@ -48,7 +47,8 @@ pub fn plan_with(
     let chain = robot.chain();
     let dof = robot.dof();
     let ts = task.sample_interval;
-    let mut solver = task.solver.build(dof, task.seed);
+    let spec = task.motion_spec();
+    let mut search = search::Search::new(task);
     let mut traj = Trajectory::with_capacity(
         Header {
             robot: robot.id().to_owned(),
@@ -57,87 +57,106 @@ pub fn plan_with(
             algorithm: task.solver.algorithm(),
             seed: task.seed,
             sample_interval: ts,
-            joint_limits: robot.joint_limits(),
+            motion: spec.clone(),
         },
         task.samples,
     );
+    let mut motion = MotionBuilder::new(spec.clone());
+    let mut figures = figures::Figures::new(task, &spec);
+    let mut motion_time = std::time::Duration::ZERO;
     let mut limit = vec![0.0; dof];
     let mut lower = vec![0.0; dof];
     let mut upper = vec![0.0; dof];
     let mut current = task.initial_joints.clone();
-    let mut best = current.clone();
     let mut counters = Counters::default();
+    let mut capped_from = None;
+    let bound_acceleration = task.law.bounds_sample_acceleration();
 
-    let target0 = task.path.at(0, 0.0);
+    let target0 = task.target(0);
     task.velocity.limits_at(0.0, &mut limit);
     let mut position = chain.position(&current);
     traj.push(&current, position, target0, &limit, false);
     on_sample(&current, &limit);
     let mut previous_fitness = (target0 - position).norm_squared();
-    let band2 = task.accept.error_band * task.accept.error_band;
 
     for k in 0..task.samples - 1 {
         if cancel.load(Ordering::Relaxed) {
             return Err(PlanError::Cancelled);
         }
         let t_k = task.time(k);
-        let t_next = task.time(k + 1);
         task.velocity.limits_at(t_k, &mut limit);
+        let prev = (k > 0).then(|| traj.joints(k - 1).to_vec());
+        // The plan starts at rest: before sample 0 the joints stood at sample 0.
+        let before = |back: usize, i: usize| traj.joints(k.saturating_sub(back))[i];
         for i in 0..dof {
-            let j = &robot.joints()[i];
-            let reach = ts * limit[i] * (1.0 - MARGIN);
-            lower[i] = (current[i] - reach).max(j.min);
-            upper[i] = (current[i] + reach).min(j.max);
-        }
-        let target = task.path.at(k + 1, t_next);
-        let mut objective = Objective::new(chain, target, &lower, &upper, task.workspace.as_ref());
-        let mut fitness = objective.fitness(&current);
-        if task.predict && k > 0 {
-            // Constant-velocity prediction from the last step, clamped into the box.
-            let prev = traj.joints(k - 1);
-            for i in 0..dof {
-                best[i] = (2.0 * current[i] - prev[i]).clamp(lower[i], upper[i]);
-            }
-            let f = objective.fitness(&best);
-            if f < fitness {
-                fitness = f;
-                current.copy_from_slice(&best);
-            }
-        }
-        let mut accepted = false;
-        let sample_started = Instant::now();
-        for attempt in 0..task.accept.max_rounds {
-            // Also between rounds: one sample of a large population can take seconds.
-            if attempt > 0 && cancel.load(Ordering::Relaxed) {
-                return Err(PlanError::Cancelled);
-            }
-            counters.rounds += 1;
-            let f = solver.round(&mut objective, &current, fitness, &mut best, attempt);
-            let improved = f < fitness;
-            current.copy_from_slice(&best);
-            fitness = f;
-            let done = match task.accept.budget {
-                None => fitness <= band2 || fitness < previous_fitness,
-                Some(Budget::Evaluations(n)) => objective.evaluations() >= n,
-                Some(Budget::Time(t)) => sample_started.elapsed() >= t,
+            let velocity = (current[i] - before(1, i)) / ts;
+            let recent = sample_box::Recent {
+                velocity,
+                acceleration: (velocity - (before(1, i) - before(2, i)) / ts) / ts,
             };
-            if done {
-                accepted = task.accept.budget.is_none() || fitness <= band2;
-                break;
-            }
-            if !improved && solver.is_deterministic() {
-                accepted = task.accept.budget.is_some() && fitness <= band2;
-                break;
+            let rates = bound_acceleration.then(|| sample_box::Rates {
+                acceleration: task.dynamics.acceleration[i],
+                jerk: task.dynamics.jerk[i],
+            });
+            let b = sample_box::bounds(&robot.joints()[i], current[i], recent, ts, limit[i], rates);
+            (lower[i], upper[i]) = (b.lower, b.upper);
+            if b.acceleration_capped && capped_from.is_none() {
+                capped_from = Some(t_k);
             }
         }
+        let target = task.target(k + 1);
+        let mut objective = Objective::new(chain, target, &lower, &upper, task.workspace.as_ref());
+        if bound_acceleration {
+            objective = objective.in_task_directions();
+        }
+        let theta = traj.joints(k).to_vec();
+        let found = search.sample(
+            &mut objective,
+            &theta,
+            prev.as_deref(),
+            previous_fitness,
+            &mut current,
+            cancel,
+        )?;
+        let (fitness, accepted) = (found.fitness, found.accepted);
+        counters.rounds += found.rounds;
         counters.fk_evaluations += objective.evaluations();
         position = chain.position(&current);
         traj.push(&current, position, target, &limit, !accepted);
         on_sample(&current, &limit);
         previous_fitness = fitness;
+        let motion_started = Instant::now();
+        motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece));
+        motion_time += motion_started.elapsed();
     }
-    counters.solve_ms = started.elapsed().as_secs_f64() * 1e3;
-    traj.finish(task.steady_state_from, counters);
+    let motion_started = Instant::now();
+    motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece));
+    if let Some(mut stop) = motion.stop(&traj) {
+        figures.observe(spec.end(), &mut stop);
+        let mut rest = motion.states()[traj.len() - 1].clone();
+        stop.at(spec.stop, &mut rest);
+        figures.observe_rest(&rest);
+    }
+    let faults = motion.faults();
+    traj.set_states(motion.into_states());
+    counters.motion_ms = (motion_time + motion_started.elapsed()).as_secs_f64() * 1e3;
+    counters.solve_ms = started.elapsed().as_secs_f64() * 1e3 - counters.motion_ms;
+    if let Some(t) = capped_from {
+        traj.add_warning(format!(
+            "from t = {t} s a step could not keep the samples within their acceleration and jerk bounds \
+             (the velocity limit fell faster than a joint can slow down, or a position limit was near); \
+             the velocity and position limits were kept, and the executable motion follows within every limit"
+        ));
+    }
+    if faults > 0 {
+        traj.add_warning(format!(
+            "{faults} pieces of the executable motion found no profile within the limits; streams of this plan stop there"
+        ));
+    }
+    for w in robot.warnings() {
+        traj.add_warning(w.clone());
+    }
+    traj.finish(task.steady_state_from, counters, figures.figures);
     Ok(traj)
 }
 

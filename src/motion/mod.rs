@@ -1,0 +1,199 @@
+//! The executable motion: one trajectory through the plan's samples, continuous in
+//! position, velocity and acceleration, that starts at rest at the start joints, keeps
+//! every joint within its position limits, its velocity limit in force, its acceleration
+//! and its jerk limit, and comes to rest after the last sample.
+//!
+//! It is built piece by piece, one piece per sample interval (`piece.rs`): from the
+//! motion's state at sample `k` toward sample `k + 1` with the velocity and acceleration
+//! the samples around it imply, in exactly `Ts` when the limits allow it (Ruckig's
+//! time-synchronised, jerk-limited profiles, through `rsruckig`). When they do not, the
+//! piece is the profile's first `Ts` and the motion lags, within every limit, until it
+//! catches up. After the last sample a stop piece of fixed length brings every joint to
+//! rest. The state at each sample time is what the planner reports and stores; any
+//! instant of the motion is recomputed from the state before it, the same way every
+//! time, so a stream, a resumed stream and a stored plan give the same numbers.
+
+mod piece;
+mod quintic;
+
+pub use piece::Piece;
+pub(crate) use piece::Pieces;
+
+use crate::robot::JointRange;
+
+/// What every piece of one plan's motion is held to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotionSpec {
+    /// Ts (s).
+    pub sample_interval: f64,
+    /// Samples of the plan.
+    pub samples: usize,
+    /// Position limits per joint.
+    pub positions: Vec<JointRange>,
+    /// Acceleration limits per joint (rad/s², m/s²).
+    pub acceleration: Vec<f64>,
+    /// Jerk limits per joint (rad/s³, m/s³).
+    pub jerk: Vec<f64>,
+    /// Length of the stop after the last sample (s).
+    pub stop: f64,
+}
+
+impl MotionSpec {
+    /// Time of the last sample, T (s).
+    pub fn end(&self) -> f64 {
+        (self.samples.max(1) - 1) as f64 * self.sample_interval
+    }
+
+    /// Time the motion is at rest for good, T plus the stop (s).
+    pub fn rest_from(&self) -> f64 {
+        self.end() + self.stop
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Samples that must be planned before the motion is known on piece `k`.
+    pub fn samples_for_piece(&self, k: usize) -> usize {
+        (k + 3).min(self.samples)
+    }
+}
+
+/// The longest stop a plan may need: for each joint, the time to brake from its fastest
+/// limit in force (`max_speed`) at its acceleration limit, plus the time its jerk limit
+/// takes to reach that acceleration twice, with half again as margin; at least 10 ms.
+pub fn stop_duration(max_speed: &[f64], acceleration: &[f64], jerk: &[f64]) -> f64 {
+    let worst = max_speed
+        .iter()
+        .zip(acceleration)
+        .zip(jerk)
+        .map(|((v, a), j)| v / a + 2.0 * a / j)
+        .fold(0.0, f64::max);
+    (1.5 * worst).max(0.01)
+}
+
+/// Planned samples as the motion reads them: complete (a stored plan) or growing (a plan
+/// still being solved).
+pub trait SampleSource {
+    /// Samples available now.
+    fn available(&self) -> usize;
+    /// Joints of sample `k` (rad or m).
+    fn joints(&self, k: usize) -> &[f64];
+    /// Velocity limit in force over the step into sample `k` (rad/s or m/s).
+    fn velocity_limit(&self, k: usize) -> &[f64];
+}
+
+/// The motion's state at one instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Positions (rad or m).
+    pub q: Vec<f64>,
+    /// Velocities (rad/s or m/s).
+    pub v: Vec<f64>,
+    /// Accelerations (rad/s² or m/s²).
+    pub a: Vec<f64>,
+}
+
+impl State {
+    /// At rest at `q`.
+    pub fn rest(q: &[f64]) -> Self {
+        let zeros = vec![0.0; q.len()];
+        Self {
+            q: q.to_vec(),
+            v: zeros.clone(),
+            a: zeros,
+        }
+    }
+
+    /// Whether every number is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q
+            .iter()
+            .chain(&self.v)
+            .chain(&self.a)
+            .all(|x| x.is_finite())
+    }
+}
+
+/// The motion's state at every sample time, computed as the samples arrive.
+#[derive(Debug)]
+pub struct MotionBuilder {
+    spec: MotionSpec,
+    pieces: Pieces,
+    states: Vec<State>,
+    faults: u64,
+}
+
+impl MotionBuilder {
+    /// A builder for a motion of `spec`.
+    pub fn new(spec: MotionSpec) -> Self {
+        let dof = spec.dof();
+        Self {
+            spec,
+            pieces: Pieces::new(dof),
+            states: Vec::new(),
+            faults: 0,
+        }
+    }
+
+    /// The spec.
+    pub fn spec(&self) -> &MotionSpec {
+        &self.spec
+    }
+
+    /// The states known so far: state `k` is the motion at sample `k`'s time.
+    pub fn states(&self) -> &[State] {
+        &self.states
+    }
+
+    /// Pieces whose every fallback failed and that hold the last state instead (a
+    /// defect; the last check before a setpoint leaves would refuse the motion there).
+    pub fn faults(&self) -> u64 {
+        self.faults
+    }
+
+    /// Computes every state that the available samples allow.
+    pub fn advance(&mut self, src: &impl SampleSource) {
+        self.advance_with(src, &mut |_, _| {});
+    }
+
+    /// [`MotionBuilder::advance`], showing each new piece and its start time to
+    /// `observe` before the state it ends in is taken.
+    pub fn advance_with(
+        &mut self,
+        src: &impl SampleSource,
+        observe: &mut dyn FnMut(f64, &mut Piece),
+    ) {
+        if self.states.is_empty() && src.available() > 0 {
+            self.states.push(State::rest(src.joints(0)));
+        }
+        while self.states.len() < self.spec.samples {
+            let k = self.states.len() - 1;
+            if src.available() < self.spec.samples_for_piece(k) {
+                return;
+            }
+            let mut piece = self
+                .pieces
+                .sample_piece(&self.spec, src, k, &self.states[k]);
+            self.faults += u64::from(piece.is_hold());
+            observe(k as f64 * self.spec.sample_interval, &mut piece);
+            let mut next = self.states[k].clone();
+            piece.at(self.spec.sample_interval, &mut next);
+            self.states.push(next);
+        }
+    }
+
+    /// The stop after the last sample, once every state is known.
+    pub fn stop(&mut self, src: &impl SampleSource) -> Option<Piece> {
+        let last = self.states.get(self.spec.samples.checked_sub(1)?)?;
+        let piece = self.pieces.stop_piece(&self.spec, src, last);
+        self.faults += u64::from(piece.is_hold());
+        Some(piece)
+    }
+
+    /// The states, once every sample is in.
+    pub fn into_states(self) -> Vec<State> {
+        self.states
+    }
+}

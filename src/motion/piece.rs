@@ -1,0 +1,412 @@
+//! One piece of the executable motion: from the motion's state at one sample toward the
+//! next sample, or the stop after the last.
+//!
+//! A sample piece aims at sample `k + 1` with the central-difference velocity and
+//! acceleration of samples `k, k + 1, k + 2` (the last sample: the backward velocity, no
+//! acceleration), each clamped into the limits. Its velocity limit is the lower of the
+//! limits in force on the two steps around its target, so the state it ends in is within
+//! the next step's limit too. Its shape is the quintic that meets both states in exactly
+//! `Ts` (`quintic.rs`) wherever that keeps every limit, which is smooth and follows the
+//! plan closely; elsewhere (a start from rest at full path speed, a step the limits
+//! cannot take in `Ts`) it is a time-synchronised, jerk-limited profile from `rsruckig`
+//! (a pure-Rust port of Ruckig), given limits a little inside the real ones ([`MARGIN`])
+//! so that its own rounding cannot reach them. When Ruckig cannot reach a target either,
+//! the piece aims lower: the same target without acceleration, then at rest, then a plain
+//! stop. The stop after the last sample is the shortest gentle quintic to rest
+//! (`Pieces::stop_piece`).
+
+use super::quintic::Quintic;
+use super::{MotionSpec, SampleSource, State};
+use rsruckig::prelude::{
+    ControlInterface, DataArrayOrVec, InputParameter, Ruckig, RuckigResult, ThrowErrorHandler,
+    Trajectory,
+};
+
+/// Relative margin inside every velocity, acceleration and jerk limit for Ruckig.
+pub const MARGIN: f64 = 1e-4;
+/// The share of the acceleration and jerk limits a smooth stop keeps to.
+const STOP_SHARE: f64 = 0.5;
+/// A finite stand-in for an unbounded position limit (a continuous joint).
+const UNBOUNDED: f64 = 1e9;
+
+/// The shape of a piece.
+#[derive(Debug)]
+enum Shape {
+    /// One quintic per joint.
+    Smooth(Vec<Quintic>),
+    /// Ruckig's profile.
+    Profile(Trajectory<0>),
+    /// No profile could be found: the start state, held (a defect).
+    Hold(State),
+}
+
+/// A piece, evaluated over `[0, span]`; its shape moves over `[0, settle]` and holds its
+/// end state after (a stop that comes to rest before its span is over).
+#[derive(Debug)]
+pub struct Piece {
+    shape: Shape,
+    span: f64,
+    settle: f64,
+    q: DataArrayOrVec<f64, 0>,
+    v: DataArrayOrVec<f64, 0>,
+    a: DataArrayOrVec<f64, 0>,
+}
+
+impl Piece {
+    fn new(dof: usize, shape: Shape, span: f64) -> Self {
+        Self {
+            shape,
+            span,
+            settle: span,
+            q: DataArrayOrVec::new(Some(dof), 0.0),
+            v: DataArrayOrVec::new(Some(dof), 0.0),
+            a: DataArrayOrVec::new(Some(dof), 0.0),
+        }
+    }
+
+    fn profile(dof: usize, trajectory: Trajectory<0>, span: f64) -> Self {
+        Self::new(dof, Shape::Profile(trajectory), span)
+    }
+
+    /// The piece with its shape's motion over after `settle` seconds, at rest until
+    /// `span`.
+    fn settling(mut self, settle: f64) -> Self {
+        self.settle = settle.min(self.span);
+        self
+    }
+
+    /// Whether the piece is the smooth quintic (not a Ruckig profile).
+    pub fn is_smooth(&self) -> bool {
+        matches!(self.shape, Shape::Smooth(_))
+    }
+
+    /// How long the piece runs (s).
+    pub fn span(&self) -> f64 {
+        self.span
+    }
+
+    /// Per joint, the largest |acceleration| and |jerk| anywhere on the piece's profile
+    /// (its phases are of constant jerk, so acceleration peaks at phase boundaries).
+    pub fn peaks(&self) -> Vec<(f64, f64)> {
+        let traj = match &self.shape {
+            Shape::Profile(t) => t,
+            Shape::Smooth(q) => {
+                return q
+                    .iter()
+                    .map(|q| (q.peak(2, self.settle), q.peak(3, self.settle)))
+                    .collect();
+            }
+            Shape::Hold(h) => return h.a.iter().map(|a| (a.abs(), 0.0)).collect(),
+        };
+        let section = &traj.get_profiles()[0];
+        (0..self.q.len())
+            .map(|i| {
+                let p = &section[i];
+                let mut a_max = p.a.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+                let mut j_max = (0..7)
+                    .filter(|&n| p.t[n] > 0.0)
+                    .fold(0.0f64, |m, n| m.max(p.j[n].abs()));
+                for b in [&p.brake, &p.accel] {
+                    if b.duration > 0.0 {
+                        for n in 0..2 {
+                            a_max = a_max.max(b.a[n].abs());
+                            if b.t[n] > 0.0 {
+                                j_max = j_max.max(b.j[n].abs());
+                            }
+                        }
+                    }
+                }
+                (a_max, j_max)
+            })
+            .collect()
+    }
+
+    /// Whether no profile could be found and the piece holds its start state.
+    pub fn is_hold(&self) -> bool {
+        matches!(self.shape, Shape::Hold(_))
+    }
+
+    /// The state at `t` seconds into the piece (clamped into `[0, span]`).
+    pub fn at(&mut self, t: f64, out: &mut State) {
+        let t = t.clamp(0.0, self.settle);
+        match &self.shape {
+            Shape::Smooth(quintics) => {
+                for (i, q) in quintics.iter().enumerate() {
+                    (out.q[i], out.v[i], out.a[i]) = q.at(t);
+                }
+            }
+            Shape::Profile(traj) => {
+                traj.at_time(
+                    t,
+                    &mut Some(&mut self.q),
+                    &mut Some(&mut self.v),
+                    &mut Some(&mut self.a),
+                    &mut None,
+                    &mut None,
+                );
+                for i in 0..out.q.len() {
+                    out.q[i] = self.q[i];
+                    out.v[i] = self.v[i];
+                    out.a[i] = self.a[i];
+                }
+            }
+            Shape::Hold(h) => out.clone_from(h),
+        }
+    }
+}
+
+/// Makes pieces: Ruckig's calculator and its input, kept between pieces.
+pub(crate) struct Pieces {
+    otg: Ruckig<0, ThrowErrorHandler>,
+    input: InputParameter<0>,
+    dof: usize,
+}
+
+impl std::fmt::Debug for Pieces {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Pieces").field("dof", &self.dof).finish()
+    }
+}
+
+/// What a piece aims at, per joint.
+struct Aim {
+    q: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+}
+
+impl Pieces {
+    /// A maker for `dof` joints.
+    pub(crate) fn new(dof: usize) -> Self {
+        Self {
+            otg: Ruckig::new(Some(dof), 0.001),
+            input: InputParameter::new(Some(dof)),
+            dof,
+        }
+    }
+
+    /// Sets the limits and the start of the next calculation.
+    fn prepare(&mut self, spec: &MotionSpec, from: &State, max_velocity: &[f64]) {
+        let inp = &mut self.input;
+        let mut lo = DataArrayOrVec::new(Some(self.dof), 0.0);
+        let mut hi = DataArrayOrVec::new(Some(self.dof), 0.0);
+        for i in 0..self.dof {
+            inp.current_position[i] = from.q[i];
+            inp.current_velocity[i] = from.v[i];
+            inp.current_acceleration[i] = from.a[i];
+            inp.max_velocity[i] = max_velocity[i];
+            inp.max_acceleration[i] = spec.acceleration[i] * (1.0 - MARGIN);
+            inp.max_jerk[i] = spec.jerk[i] * (1.0 - MARGIN);
+            lo[i] = spec.positions[i].min.max(-UNBOUNDED);
+            hi[i] = spec.positions[i].max.min(UNBOUNDED);
+        }
+        inp.min_position = Some(lo);
+        inp.max_position = Some(hi);
+    }
+
+    /// A profile toward `aim` (position interface) taking at least `duration`.
+    fn toward(&mut self, aim: &Aim, duration: f64) -> Option<Trajectory<0>> {
+        let inp = &mut self.input;
+        inp.control_interface = ControlInterface::Position;
+        inp.minimum_duration = Some(duration);
+        for i in 0..self.dof {
+            inp.target_position[i] = aim.q[i];
+            inp.target_velocity[i] = aim.v[i];
+            inp.target_acceleration[i] = aim.a[i];
+        }
+        self.calculate()
+    }
+
+    /// A profile to zero velocity and acceleration (velocity interface), taking at least
+    /// `duration`.
+    fn rest_profile(&mut self, duration: Option<f64>) -> Option<Trajectory<0>> {
+        let inp = &mut self.input;
+        inp.control_interface = ControlInterface::Velocity;
+        inp.minimum_duration = duration;
+        for i in 0..self.dof {
+            inp.target_velocity[i] = 0.0;
+            inp.target_acceleration[i] = 0.0;
+        }
+        let t = self.calculate();
+        self.input.control_interface = ControlInterface::Position;
+        t
+    }
+
+    fn calculate(&mut self) -> Option<Trajectory<0>> {
+        let mut traj = Trajectory::new(Some(self.dof));
+        match self.otg.calculate(&self.input, &mut traj) {
+            Ok(RuckigResult::Working | RuckigResult::Finished) => Some(traj),
+            _ => None,
+        }
+    }
+
+    /// Piece `k`: from `from` (the motion at sample `k`) toward sample `k + 1`.
+    pub(crate) fn sample_piece(
+        &mut self,
+        spec: &MotionSpec,
+        src: &impl SampleSource,
+        k: usize,
+        from: &State,
+    ) -> Piece {
+        let ts = spec.sample_interval;
+        let last = spec.samples - 1;
+        let (q0, q1) = (src.joints(k), src.joints(k + 1));
+        let after = (k + 2 <= last).then(|| src.joints(k + 2));
+        let limits = (
+            src.velocity_limit(k + 1),
+            src.velocity_limit((k + 2).min(last)),
+        );
+        let max_velocity: Vec<f64> = (0..self.dof)
+            .map(|i| limits.0[i].min(limits.1[i]) * (1.0 - MARGIN))
+            .collect();
+        let mut aim = Aim {
+            q: q1.to_vec(),
+            v: vec![0.0; self.dof],
+            a: vec![0.0; self.dof],
+        };
+        for i in 0..self.dof {
+            let (v, a) = match after {
+                Some(q2) => (
+                    (q2[i] - q0[i]) / (2.0 * ts),
+                    (q2[i] - 2.0 * q1[i] + q0[i]) / (ts * ts),
+                ),
+                None => ((q1[i] - q0[i]) / ts, 0.0),
+            };
+            let (vmax, amax, jmax) = (
+                max_velocity[i],
+                spec.acceleration[i] * (1.0 - MARGIN),
+                spec.jerk[i] * (1.0 - MARGIN),
+            );
+            let v = v.clamp(-vmax, vmax);
+            let mut a = a.clamp(-amax, amax);
+            // The velocity the target reaches once its acceleration is brought to zero
+            // must be inside the limit too, or no profile can end there.
+            if (v + a * a.abs() / (2.0 * jmax)).abs() > vmax {
+                a = 0.0;
+            }
+            aim.v[i] = v;
+            aim.a[i] = a;
+        }
+        if let Some(smooth) = smooth(spec, from, &aim, &max_velocity, ts, 1.0) {
+            return Piece::new(self.dof, Shape::Smooth(smooth), ts);
+        }
+        self.prepare(spec, from, &max_velocity);
+        if let Some(t) = self.toward(&aim, ts) {
+            return Piece::profile(self.dof, t, ts);
+        }
+        aim.a.iter_mut().for_each(|a| *a = 0.0);
+        if let Some(t) = self.toward(&aim, ts) {
+            return Piece::profile(self.dof, t, ts);
+        }
+        aim.v.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(t) = self.toward(&aim, ts) {
+            return Piece::profile(self.dof, t, ts);
+        }
+        match self.rest_profile(None) {
+            Some(t) => Piece::profile(self.dof, t, ts),
+            None => Piece::new(self.dof, Shape::Hold(from.clone()), ts),
+        }
+    }
+
+    /// The stop after the last sample: from `from` to rest within `spec.stop`, then
+    /// held. Smoothly where a quintic can: the shortest one (to within 1 %) that comes
+    /// to rest `v·d/2 + a·d²/12` further on and keeps every limit at [`STOP_SHARE`] of
+    /// its acceleration and jerk limits, so the motion leaves the path's end as little
+    /// as a gentle stop allows; else the quintic over the whole stop at the full limits;
+    /// else Ruckig's time-optimal profile to rest.
+    pub(crate) fn stop_piece(
+        &mut self,
+        spec: &MotionSpec,
+        src: &impl SampleSource,
+        from: &State,
+    ) -> Piece {
+        let limit = src.velocity_limit(spec.samples - 1);
+        let max_velocity: Vec<f64> = limit.iter().map(|l| l * (1.0 - MARGIN)).collect();
+        let quintic_stop = |d: f64, share: f64| {
+            let aim = Aim {
+                q: (0..from.q.len())
+                    .map(|i| from.q[i] + from.v[i] * d / 2.0 + from.a[i] * d * d / 12.0)
+                    .collect(),
+                v: vec![0.0; from.q.len()],
+                a: vec![0.0; from.q.len()],
+            };
+            smooth(spec, from, &aim, &max_velocity, d, share)
+        };
+        if quintic_stop(spec.stop, STOP_SHARE).is_some() {
+            // Longer quintics are gentler; bisect down to the shortest that fits.
+            let (mut short, mut long) = (0.0, spec.stop);
+            while long - short > 0.01 * long {
+                let mid = 0.5 * (short + long);
+                if quintic_stop(mid, STOP_SHARE).is_some() {
+                    long = mid;
+                } else {
+                    short = mid;
+                }
+            }
+            if let Some(q) = quintic_stop(long, STOP_SHARE) {
+                return Piece::new(self.dof, Shape::Smooth(q), spec.stop).settling(long);
+            }
+        }
+        if let Some(q) = quintic_stop(spec.stop, 1.0) {
+            return Piece::new(self.dof, Shape::Smooth(q), spec.stop);
+        }
+        self.prepare(spec, from, &max_velocity);
+        match self.rest_profile(None) {
+            Some(t) => {
+                let settle = t.get_duration();
+                Piece::profile(self.dof, t, spec.stop).settling(settle)
+            }
+            None => Piece::new(self.dof, Shape::Hold(from.clone()), spec.stop),
+        }
+    }
+}
+
+/// The quintic of every joint from `from` to `aim` in `ts`, if each keeps its position
+/// range, `max_velocity`, and `share` of its acceleration and jerk limits (less the
+/// margin) over the whole piece.
+fn smooth(
+    spec: &MotionSpec,
+    from: &State,
+    aim: &Aim,
+    max_velocity: &[f64],
+    ts: f64,
+    share: f64,
+) -> Option<Vec<Quintic>> {
+    (0..from.q.len())
+        .map(|i| {
+            let q = Quintic::hermite(
+                (from.q[i], from.v[i], from.a[i]),
+                (aim.q[i], aim.v[i], aim.a[i]),
+                ts,
+            );
+            // Cheapest first: jerk is a quadratic, acceleration a cubic.
+            let acceleration = q.peak(2, ts);
+            let moves = q.peak(3, ts) <= spec.jerk[i] * share * (1.0 - MARGIN)
+                && acceleration <= spec.acceleration[i] * share * (1.0 - MARGIN);
+            if !moves {
+                return None;
+            }
+            // With |a| ≤ A the speed stays within (|v₀| + |v₁| + A·Ts)/2; only close to
+            // the limit is the exact peak needed.
+            let bound = 0.5 * (from.v[i].abs() + aim.v[i].abs() + acceleration * ts);
+            let speed = if bound <= max_velocity[i] {
+                bound
+            } else {
+                q.peak(1, ts)
+            };
+            if speed > max_velocity[i] {
+                return None;
+            }
+            // The positions stay within `speed · ts` of both ends; only near a position
+            // limit are the exact extremes needed.
+            let range = spec.positions[i];
+            let (near, far) = (from.q[i].min(aim.q[i]), from.q[i].max(aim.q[i]));
+            let inside = near - speed * ts >= range.min && far + speed * ts <= range.max;
+            let fits = inside || {
+                let (lo, hi) = q.range(0, ts);
+                lo >= range.min && hi <= range.max
+            };
+            fits.then_some(q)
+        })
+        .collect()
+}

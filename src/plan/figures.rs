@@ -1,0 +1,65 @@
+//! What the plan reports of its executable motion, gathered piece by piece as the motion
+//! is built: the largest acceleration and jerk over each limit (from the pieces' own
+//! profiles, exact over continuous time, so at least what any 1 ms sampling could see),
+//! and the end effector's largest distance from the target, sampled every
+//! [`DEVIATION_STEP`] (a gateway's strictest rate) with the robot's own kinematics.
+
+use crate::motion::{MotionSpec, Piece, State};
+use crate::task::Task;
+use crate::trajectory::MotionFigures;
+
+/// The sampling of the path deviation (s): what a 1 kHz gateway sees.
+pub(crate) const DEVIATION_STEP: f64 = 1e-3;
+
+/// Gathers [`MotionFigures`] over the pieces of one plan, in order.
+pub(crate) struct Figures<'a> {
+    task: &'a Task,
+    spec: &'a MotionSpec,
+    next: u64,
+    state: State,
+    pub figures: MotionFigures,
+}
+
+impl<'a> Figures<'a> {
+    pub(crate) fn new(task: &'a Task, spec: &'a MotionSpec) -> Self {
+        Self {
+            task,
+            spec,
+            next: 0,
+            state: State::rest(&vec![0.0; spec.dof()]),
+            figures: MotionFigures::default(),
+        }
+    }
+
+    /// Takes in the piece that starts at `t0`.
+    pub(crate) fn observe(&mut self, t0: f64, piece: &mut Piece) {
+        for (i, (a, j)) in piece.peaks().into_iter().enumerate() {
+            let f = &mut self.figures;
+            f.max_acceleration_ratio = f.max_acceleration_ratio.max(a / self.spec.acceleration[i]);
+            f.max_jerk_ratio = f.max_jerk_ratio.max(j / self.spec.jerk[i]);
+        }
+        let chain = self.task.robot.chain();
+        let end = t0 + piece.span();
+        loop {
+            let t = self.next as f64 * DEVIATION_STEP;
+            if t >= end {
+                break;
+            }
+            piece.at(t - t0, &mut self.state);
+            let deviation = (chain.position(&self.state.q) - self.task.target_at(t)).norm();
+            let f = &mut self.figures;
+            f.path_deviation = f.path_deviation.max(deviation);
+            if t >= self.task.steady_state_from && t <= self.spec.end() {
+                f.steady_path_deviation = f.steady_path_deviation.max(deviation);
+            }
+            self.next += 1;
+        }
+    }
+
+    /// The motion at rest at `state` after its last piece.
+    pub(crate) fn observe_rest(&mut self, state: &State) {
+        let chain = self.task.robot.chain();
+        let deviation = (chain.position(&state.q) - self.task.target_at(self.spec.end())).norm();
+        self.figures.path_deviation = self.figures.path_deviation.max(deviation);
+    }
+}

@@ -1,0 +1,167 @@
+//! The search of one sample inside its box: where it starts, the solver's rounds under
+//! the accept rule (within the error band, or better than the previous sample), and, for
+//! a rest-to-rest plan, the least change that reaches the band.
+//!
+//! Unless the request turns `predict` off, the search starts from the constant-velocity
+//! prediction `θ_k + (θ_k − θ_{k−1})` (clamped into the box). The paper starts from `θ_k`;
+//! under its constant law the prediction is taken only when closer to the target, which
+//! leaves the searcher only the path's curvature to correct and cuts the evaluations per
+//! sample by about half.
+//!
+//! A rest-to-rest plan's samples must also be smooth to the third difference (the box
+//! holds them to shares of the acceleration and jerk limits), and a searcher's own
+//! scatter inside the error band, sample after sample, is noise of the size of the band:
+//! at 4 ms, 1e-5 m of it asks for thousands of rad/s³. So there the search starts from
+//! the prediction always, takes it as it is when it is already inside the band, and
+//! otherwise, once a round reaches the band, moves the point it found back towards the
+//! prediction as far as the band allows (bisection on the segment between them, which
+//! stays in the box). Each sample then differs from the smooth prediction only by what
+//! the band demands.
+
+use super::PlanError;
+use crate::solve::{Budget, Objective, SampleSolver};
+use crate::task::Task;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Bisection steps of the way back towards the prediction (the point lands within
+/// 2⁻¹² of the segment from the band's edge).
+const BACK_STEPS: u32 = 12;
+
+/// The outcome of one sample's search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Found {
+    /// Its fitness (squared distance from the target, plus any workspace penalty).
+    pub fitness: f64,
+    /// Whether the accept rule took it as within the band (or within its budget).
+    pub accepted: bool,
+    /// Solver rounds spent.
+    pub rounds: u64,
+}
+
+/// One sample's search: the solver, the task's rule, and scratch space.
+pub(crate) struct Search<'a> {
+    task: &'a Task,
+    solver: Box<dyn SampleSolver>,
+    smooth: bool,
+    band2: f64,
+    best: Vec<f64>,
+    start: Vec<f64>,
+}
+
+impl<'a> Search<'a> {
+    /// The search of `task`'s samples.
+    pub(crate) fn new(task: &'a Task) -> Self {
+        let dof = task.robot.dof();
+        Self {
+            task,
+            solver: task.solver.build(dof, task.seed),
+            smooth: task.law().bounds_sample_acceleration(),
+            band2: task.accept.error_band * task.accept.error_band,
+            best: vec![0.0; dof],
+            start: vec![0.0; dof],
+        }
+    }
+
+    /// Searches the sample after `theta` (the joints of the sample before, `previous`
+    /// before that) in `objective`'s box, leaving the joints found in `current`.
+    /// `previous_fitness` is the fitness of the sample before.
+    pub(crate) fn sample(
+        &mut self,
+        objective: &mut Objective<'_>,
+        theta: &[f64],
+        previous: Option<&[f64]>,
+        previous_fitness: f64,
+        current: &mut [f64],
+        cancel: &AtomicBool,
+    ) -> Result<Found, PlanError> {
+        // The search starts inside the box. The paper's box holds θ_k; the acceleration
+        // bound may not (a joint moving fast cannot stop within one step).
+        current.copy_from_slice(theta);
+        objective.clamp_into_box(current);
+        let mut fitness = objective.fitness(current);
+        if let (true, Some(prev)) = (self.task.predict, previous) {
+            for (i, p) in self.best.iter_mut().enumerate() {
+                *p = 2.0 * theta[i] - prev[i];
+            }
+            objective.clamp_into_box(&mut self.best);
+            let f = objective.fitness(&self.best);
+            if f < fitness || self.smooth {
+                fitness = f;
+                current.copy_from_slice(&self.best);
+            }
+        }
+        self.start.copy_from_slice(current);
+        let band2 = self.band2;
+        if self.smooth && fitness <= band2 {
+            return Ok(Found {
+                fitness,
+                accepted: true,
+                rounds: 0,
+            });
+        }
+        let accept = &self.task.accept;
+        let mut found = Found {
+            fitness,
+            accepted: false,
+            rounds: 0,
+        };
+        let started = Instant::now();
+        for attempt in 0..accept.max_rounds {
+            // Also between rounds: one sample of a large population can take seconds.
+            if attempt > 0 && cancel.load(Ordering::Relaxed) {
+                return Err(PlanError::Cancelled);
+            }
+            found.rounds += 1;
+            let f = self
+                .solver
+                .round(objective, current, found.fitness, &mut self.best, attempt);
+            let improved = f < found.fitness;
+            current.copy_from_slice(&self.best);
+            found.fitness = f;
+            let done = match accept.budget {
+                None => f <= band2 || f < previous_fitness,
+                Some(Budget::Evaluations(n)) => objective.evaluations() >= n,
+                Some(Budget::Time(t)) => started.elapsed() >= t,
+            };
+            if done {
+                found.accepted = accept.budget.is_none() || f <= band2;
+                break;
+            }
+            if !improved && self.solver.is_deterministic() {
+                found.accepted = accept.budget.is_some() && f <= band2;
+                break;
+            }
+        }
+        if self.smooth && found.fitness <= band2 {
+            found.fitness = self.back_towards_start(objective, current);
+        }
+        Ok(found)
+    }
+
+    /// Moves `current` (inside the band) back towards the start as far as the band
+    /// allows; returns its fitness.
+    fn back_towards_start(&mut self, objective: &mut Objective<'_>, current: &mut [f64]) -> f64 {
+        let between = |start: &[f64], found: &[f64], u: f64, out: &mut [f64]| {
+            for ((o, &s), &f) in out.iter_mut().zip(start).zip(found) {
+                *o = s + u * (f - s);
+            }
+        };
+        let (mut near, mut far) = (0.0, 1.0);
+        let mut far_fitness = objective.fitness(current);
+        for _ in 0..BACK_STEPS {
+            let mid = 0.5 * (near + far);
+            between(&self.start, current, mid, &mut self.best);
+            let f = objective.fitness(&self.best);
+            if f <= self.band2 {
+                far = mid;
+                far_fitness = f;
+            } else {
+                near = mid;
+            }
+        }
+        between(&self.start, current, far, &mut self.best);
+        current.copy_from_slice(&self.best);
+        far_fitness
+    }
+}

@@ -1,0 +1,107 @@
+//! The last check before a setpoint leaves the service. It re-checks what the motion is
+//! built to hold, against the limits the plan was made under, so a defect upstream aborts
+//! a stream instead of moving a robot.
+
+use super::Setpoint;
+use crate::motion::MotionSpec;
+
+/// Relative slack of the velocity and acceleration checks (the motion keeps 1e-4
+/// inside every limit; this only absorbs the last rounding).
+const SLACK: f64 = 1e-9;
+/// Relative slack of the jerk check, whose finite difference of accelerations carries
+/// the rounding of both.
+const JERK_SLACK: f64 = 1e-6;
+
+/// A setpoint that failed the last check: it was not sent.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("setpoint {seq} failed the last check: {detail}")]
+pub struct Fault {
+    /// The setpoint that failed.
+    pub seq: u64,
+    /// Which joint and which limit, in words.
+    pub detail: String,
+}
+
+/// The last check: finite; inside the position limits; within the velocity limit in
+/// force, the acceleration limit and, against the previous setpoint, the jerk limit; and
+/// a step from the previous setpoint within what the velocity limit allows over it.
+#[derive(Debug, Clone)]
+pub struct Guard {
+    spec: MotionSpec,
+}
+
+impl Guard {
+    /// A guard for a motion held to `spec`.
+    pub fn new(spec: MotionSpec) -> Self {
+        Self { spec }
+    }
+
+    /// What the motion is held to.
+    pub fn spec(&self) -> &MotionSpec {
+        &self.spec
+    }
+
+    /// Checks `sp` under `velocity_limit` (the limit in force at its time) and, when
+    /// there is one, against `previous` with `allowance` (the integral of the velocity
+    /// limit over the step, per joint).
+    pub fn check(
+        &self,
+        sp: &Setpoint,
+        velocity_limit: &[f64],
+        previous: Option<(&Setpoint, &[f64])>,
+    ) -> Result<(), Fault> {
+        let seq = sp.seq;
+        let fault = |detail: String| Err(Fault { seq, detail });
+        let dof = self.spec.dof();
+        if sp.joints.len() != dof || sp.velocities.len() != dof || sp.accelerations.len() != dof {
+            return fault(format!(
+                "setpoint {seq} does not have one value per joint ({dof})"
+            ));
+        }
+        for i in 0..dof {
+            let (q, v, a) = (sp.joints[i], sp.velocities[i], sp.accelerations[i]);
+            let joint = i + 1;
+            if !(q.is_finite() && v.is_finite() && a.is_finite() && sp.t.is_finite()) {
+                return fault(format!("setpoint {seq}: joint {joint} is not finite"));
+            }
+            let range = self.spec.positions[i];
+            if !range.contains(q) {
+                return fault(format!(
+                    "setpoint {seq}: joint {joint} = {q} is outside its limits [{}, {}]",
+                    range.min, range.max
+                ));
+            }
+            if v.abs() > velocity_limit[i] * (1.0 + SLACK) {
+                return fault(format!(
+                    "setpoint {seq}: joint {joint} moves at {v}; its velocity limit is {}",
+                    velocity_limit[i]
+                ));
+            }
+            let a_max = self.spec.acceleration[i];
+            if a.abs() > a_max * (1.0 + SLACK) {
+                return fault(format!(
+                    "setpoint {seq}: joint {joint} accelerates at {a}; its limit is {a_max}"
+                ));
+            }
+            let Some((prev, allowance)) = previous else {
+                continue;
+            };
+            let step = (q - prev.joints[i]).abs();
+            if step > allowance[i] * (1.0 + SLACK) {
+                return fault(format!(
+                    "setpoint {seq}: joint {joint} moves {step} in one step; the velocity limit allows {}",
+                    allowance[i]
+                ));
+            }
+            let dt = sp.t - prev.t;
+            let jerk = (a - prev.accelerations[i]).abs() / dt;
+            let j_max = self.spec.jerk[i];
+            if dt > 0.0 && jerk > j_max * (1.0 + JERK_SLACK) {
+                return fault(format!(
+                    "setpoint {seq}: joint {joint}'s acceleration changes at {jerk} per second; its jerk limit is {j_max}"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
