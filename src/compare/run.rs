@@ -5,6 +5,7 @@
 use super::report::{Experiment, Report, Run};
 use super::{CompareError, CompareOptions, SweepParameter};
 use crate::solve::{Algorithm, Budget, MethodRequest, SolverRequest, SolverSettings};
+use crate::task::TimingRequest;
 use crate::validation::{Limits, Problems};
 use crate::{PlanRequest, RobotLibrary, Task};
 use std::sync::atomic::AtomicBool;
@@ -30,10 +31,14 @@ pub fn compare(
     cancel: &AtomicBool,
 ) -> Result<Report, CompareError> {
     options.validate().map_err(CompareError::Options)?;
+    // The paper's experiments run under the paper's constant time law unless the
+    // request names a law of its own.
+    let mut request = request.clone();
+    request.timing.get_or_insert(TimingRequest::Constant);
     let base = request
         .validate(library, limits)
         .map_err(CompareError::Request)?;
-    let variants = variants(request, &base, options, limits)?;
+    let variants = variants(&request, &base, options, limits)?;
     let seeds = options.seeds();
     let mut runs = Vec::with_capacity(variants.len() * seeds.len());
     for v in &variants {

@@ -24,9 +24,34 @@ use crate::task::Task;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Bisection steps of the way back towards the prediction (the point lands within
-/// 2⁻¹² of the segment from the band's edge).
-const BACK_STEPS: u32 = 12;
+/// How far past the band's edge the way back stops, as a share of the way: rounding
+/// and the quadratic's own error must not leave the point outside the band.
+const BACK_MARGIN: f64 = 0.02;
+
+/// The constant-velocity prediction `2θ_k − θ_{k−1}`, into `out`.
+fn predict(theta: &[f64], previous: &[f64], out: &mut [f64]) {
+    for ((o, &t), &p) in out.iter_mut().zip(theta).zip(previous) {
+        *o = 2.0 * t - p;
+    }
+}
+
+/// The smallest root in (0, 1] of `a·u² + b·u + c` (with `c > 0`).
+fn smallest_root(a: f64, b: f64, c: f64) -> Option<f64> {
+    let roots = if a.abs() < 1e-300 {
+        [-c / b, f64::NAN]
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc < 0.0 {
+            return None;
+        }
+        let h = -0.5 * (b + disc.sqrt().copysign(b));
+        [h / a, c / h]
+    };
+    roots
+        .into_iter()
+        .filter(|u| *u > 0.0 && *u <= 1.0)
+        .min_by(f64::total_cmp)
+}
 
 /// The outcome of one sample's search.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,21 +102,25 @@ impl<'a> Search<'a> {
     ) -> Result<Found, PlanError> {
         // The search starts inside the box. The paper's box holds θ_k; the acceleration
         // bound may not (a joint moving fast cannot stop within one step).
+        let prediction = previous.filter(|_| self.task.predict);
         current.copy_from_slice(theta);
+        if let (true, Some(prev)) = (self.smooth, prediction) {
+            predict(theta, prev, current);
+        }
         objective.clamp_into_box(current);
         let mut fitness = objective.fitness(current);
-        if let (true, Some(prev)) = (self.task.predict, previous) {
-            for (i, p) in self.best.iter_mut().enumerate() {
-                *p = 2.0 * theta[i] - prev[i];
-            }
+        if let (false, Some(prev)) = (self.smooth, prediction) {
+            // The paper's law: the prediction only where it is closer to the target.
+            predict(theta, prev, &mut self.best);
             objective.clamp_into_box(&mut self.best);
             let f = objective.fitness(&self.best);
-            if f < fitness || self.smooth {
+            if f < fitness {
                 fitness = f;
                 current.copy_from_slice(&self.best);
             }
         }
         self.start.copy_from_slice(current);
+        let start_fitness = fitness;
         let band2 = self.band2;
         if self.smooth && fitness <= band2 {
             return Ok(Found {
@@ -133,35 +162,50 @@ impl<'a> Search<'a> {
                 break;
             }
         }
-        if self.smooth && found.fitness <= band2 {
-            found.fitness = self.back_towards_start(objective, current);
+        if self.smooth && found.fitness <= band2 && start_fitness > band2 {
+            found.fitness =
+                self.back_towards_start(objective, current, (start_fitness, found.fitness));
         }
         Ok(found)
     }
 
-    /// Moves `current` (inside the band) back towards the start as far as the band
-    /// allows; returns its fitness.
-    fn back_towards_start(&mut self, objective: &mut Objective<'_>, current: &mut [f64]) -> f64 {
+    /// Moves `current` (inside the band) back towards the start (outside it) as far as
+    /// the band allows; returns its fitness. `fitness` holds those of the start and of
+    /// `current`. The fitness along the segment is the squared distance of a point that
+    /// moves almost on a line, so nearly a quadratic in the fraction `u` of the way: one
+    /// more evaluation halfway fixes the quadratic, whose crossing of the band is taken
+    /// when its evaluation confirms it, else the next of a few points closer to `current`.
+    fn back_towards_start(
+        &mut self,
+        objective: &mut Objective<'_>,
+        current: &mut [f64],
+        (f0, f1): (f64, f64),
+    ) -> f64 {
+        let band2 = self.band2;
         let between = |start: &[f64], found: &[f64], u: f64, out: &mut [f64]| {
             for ((o, &s), &f) in out.iter_mut().zip(start).zip(found) {
                 *o = s + u * (f - s);
             }
         };
-        let (mut near, mut far) = (0.0, 1.0);
-        let mut far_fitness = objective.fitness(current);
-        for _ in 0..BACK_STEPS {
-            let mid = 0.5 * (near + far);
-            between(&self.start, current, mid, &mut self.best);
+        between(&self.start, current, 0.5, &mut self.best);
+        let fm = objective.fitness(&self.best);
+        // f(u) = f0 + b·u + a·u² through (0, f0), (½, fm), (1, f1).
+        let (a, b) = (2.0 * f0 - 4.0 * fm + 2.0 * f1, -3.0 * f0 + 4.0 * fm - f1);
+        let crossing = smallest_root(a, b, f0 - band2).unwrap_or(1.0);
+        let mut candidates = [crossing * (1.0 + BACK_MARGIN), 0.0, 0.0];
+        candidates[1] = 0.5 * (candidates[0] + 1.0);
+        candidates[2] = if fm <= band2 { 0.5 } else { 1.0 };
+        for u in candidates {
+            if u >= 1.0 {
+                break;
+            }
+            between(&self.start, current, u, &mut self.best);
             let f = objective.fitness(&self.best);
-            if f <= self.band2 {
-                far = mid;
-                far_fitness = f;
-            } else {
-                near = mid;
+            if f <= band2 {
+                current.copy_from_slice(&self.best);
+                return f;
             }
         }
-        between(&self.start, current, far, &mut self.best);
-        current.copy_from_slice(&self.best);
-        far_fitness
+        f1
     }
 }

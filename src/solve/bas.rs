@@ -109,8 +109,9 @@ pub(crate) struct Bas {
     /// Factor on eq. 12's antenna length, grown after rounds that found nothing better.
     reach: f64,
     last_improved: bool,
-    /// The task directions of this sample, when the objective asks for them.
-    task_space: Option<TaskSpace>,
+    /// The task directions of this sample, used when the objective asks for them.
+    task_space: TaskSpace,
+    in_task_space: bool,
 }
 
 /// Growth of the antenna length after a round at the same sample that found nothing
@@ -135,7 +136,8 @@ impl Bas {
             right: vec![0.0; dof],
             reach: 1.0,
             last_improved: true,
-            task_space: None,
+            task_space: TaskSpace::new(dof),
+            in_task_space: false,
         }
     }
 
@@ -148,8 +150,8 @@ impl Bas {
                 *d = self.rng.sample(StandardNormal);
                 n2 += *d * *d;
             }
-            if let Some(space) = self.task_space.as_mut() {
-                n2 = space.project(&mut self.dir);
+            if self.in_task_space {
+                n2 = self.task_space.project(&mut self.dir);
             }
             if n2 > 1e-12 {
                 let inv = 1.0 / n2.sqrt();
@@ -173,9 +175,10 @@ impl SampleSolver for Bas {
         let mut best_fitness = start_fitness;
         self.beetle.copy_from_slice(start);
         if attempt == 0 {
-            self.task_space = objective
-                .task_directions()
-                .then(|| TaskSpace::at(objective, start));
+            self.in_task_space = objective.task_directions();
+            if self.in_task_space {
+                self.task_space.at(objective, start);
+            }
         }
         self.reach = if attempt == 0 || self.last_improved {
             1.0

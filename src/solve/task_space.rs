@@ -12,44 +12,51 @@
 //! that no longer move the end effector off gradually rather than at once.
 
 use super::Objective;
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 /// Damping of the projector (m): small against a link, large against rounding.
 const DAMPING_M: f64 = 1e-3;
 
-/// The projector onto the task directions at one configuration.
+/// The projector onto the task directions at one configuration, kept as its factors
+/// `Jᵀ`, `(JJᵀ + μ²I)⁻¹` and `J`: projecting costs `6n + 9` products, not `n²`.
 #[derive(Debug, Clone)]
 pub(crate) struct TaskSpace {
-    projector: DMatrix<f64>,
-    scratch: Vec<f64>,
+    columns: Vec<Vector3<f64>>,
+    inverse: Matrix3<f64>,
 }
 
 impl TaskSpace {
-    /// The projector at `q` (one Jacobian evaluation of `objective`).
-    pub(crate) fn at(objective: &mut Objective<'_>, q: &[f64]) -> Self {
-        let n = q.len();
-        let mut columns = vec![Vector3::zeros(); n];
-        objective.jacobian(q, &mut columns);
-        let j = DMatrix::from_fn(3, n, |r, c| columns[c][r]);
-        let jjt = &j * j.transpose();
-        let damped =
-            Matrix3::from_fn(|r, c| jjt[(r, c)]) + Matrix3::identity() * (DAMPING_M * DAMPING_M);
-        let inverse = damped.try_inverse().unwrap_or_else(Matrix3::zeros);
-        let inverse = DMatrix::from_fn(3, 3, |r, c| inverse[(r, c)]);
+    /// An empty projector for `dof` joints; [`TaskSpace::at`] fills it.
+    pub(crate) fn new(dof: usize) -> Self {
         Self {
-            projector: j.transpose() * inverse * j,
-            scratch: vec![0.0; n],
+            columns: vec![Vector3::zeros(); dof],
+            inverse: Matrix3::zeros(),
         }
     }
 
+    /// Sets the projector at `q` (one Jacobian evaluation of `objective`).
+    pub(crate) fn at(&mut self, objective: &mut Objective<'_>, q: &[f64]) {
+        objective.jacobian(q, &mut self.columns);
+        let jjt: Matrix3<f64> = self.columns.iter().map(|c| c * c.transpose()).sum();
+        let damped = jjt + Matrix3::identity() * (DAMPING_M * DAMPING_M);
+        self.inverse = damped.try_inverse().unwrap_or_else(Matrix3::zeros);
+    }
+
     /// Replaces `dir` by `P·dir`; returns its squared length.
-    pub(crate) fn project(&mut self, dir: &mut [f64]) -> f64 {
-        let n = dir.len();
-        for r in 0..n {
-            self.scratch[r] = (0..n).map(|c| self.projector[(r, c)] * dir[c]).sum();
+    pub(crate) fn project(&self, dir: &mut [f64]) -> f64 {
+        let moved: Vector3<f64> = self
+            .columns
+            .iter()
+            .zip(dir.iter())
+            .map(|(c, d)| c * *d)
+            .sum();
+        let pulled = self.inverse * moved;
+        let mut n2 = 0.0;
+        for (d, c) in dir.iter_mut().zip(&self.columns) {
+            *d = c.dot(&pulled);
+            n2 += *d * *d;
         }
-        dir.copy_from_slice(&self.scratch);
-        dir.iter().map(|d| d * d).sum()
+        n2
     }
 }
 
@@ -64,7 +71,8 @@ mod tests {
         let q = robot.home().to_vec();
         let (lo, hi) = (vec![-10.0; 7], vec![10.0; 7]);
         let mut objective = Objective::new(robot.chain(), Vector3::zeros(), &lo, &hi, None);
-        let mut space = TaskSpace::at(&mut objective, &q);
+        let mut space = TaskSpace::new(7);
+        space.at(&mut objective, &q);
         let mut columns = vec![Vector3::zeros(); 7];
         robot.chain().position_jacobian(&q, &mut columns);
         let move_of = |d: &[f64]| {

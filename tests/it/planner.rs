@@ -485,3 +485,48 @@ proptest! {
         prop_assert!(traj.summary().max_velocity_ratio <= 1.0);
     }
 }
+
+#[test]
+fn motion_limits_of_a_request_are_checked_at_their_fields() {
+    let mut req = kuka();
+    req["acceleration_limit"] = json!({ "scale": 1.5 });
+    assert_names(req, "/acceleration_limit/scale", "<= 1");
+    let mut req = kuka();
+    req["jerk_limit"] = json!({ "scale": [1, 1, 0.5] });
+    assert_names(req, "/jerk_limit/scale", "one factor per joint (7)");
+    let mut req = kuka();
+    req["jerk_limit"] = json!({ "scale": [1, 1, 1, 1, 1, 1, 0] });
+    assert_names(req, "/jerk_limit/scale/6", "> 0");
+    // A limit that swings faster than a joint may follow it (h 0.5 keeps A4 uncapped).
+    let mut req = kuka();
+    req["velocity_limit"] = json!({ "h": 0.5, "w": 0.4, "omega": 20.0 });
+    assert_names(req, "/velocity_limit/w", "acceleration limit");
+    let mut req = kuka();
+    // |w·ω| = 2.5 keeps within half of A1's 8.57 rad/s², |w|·ω² = 625 exceeds a tenth
+    // of its 4285 rad/s³.
+    req["velocity_limit"] = json!({ "h": 0.5, "w": 0.01, "omega": 250.0 });
+    assert_names(req, "/velocity_limit/omega", "jerk limit");
+    // Rest to rest needs at least 4 ms; the paper's constant law does not.
+    let mut req = kuka();
+    req.as_object_mut().expect("object").remove("timing");
+    req["duration"] = json!(0.2);
+    req["sample_interval"] = json!(0.002);
+    assert_names(req.clone(), "/sample_interval", "at least 0.004 s");
+    req["timing"] = json!({ "law": "constant" });
+    assert!(
+        PlanRequest::from_value(&req)
+            .expect("parses")
+            .validate(&library(), &Limits::default())
+            .is_ok()
+    );
+    let mut req = kuka();
+    req["timing"] = json!({ "law": "rest_to_rest", "ramp": 20.0 });
+    assert_names(req, "/timing/ramp", "<= 15");
+    // Scaled limits are the ones the plan keeps.
+    let mut req = kuka();
+    req["duration"] = json!(2.0);
+    req["acceleration_limit"] = json!({ "scale": 0.5 });
+    let plan = body(&run(&req));
+    let kept = plan["motion"]["max_accelerations"][0].as_f64();
+    assert!(kept.is_some_and(|a| (a - 8.57 * 0.5).abs() < 1e-12), "{kept:?}");
+}
