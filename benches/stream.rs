@@ -14,6 +14,12 @@
 //! 3. **Memory per stream**: resident memory with `BENCH_MEMORY_STREAMS` (default 200)
 //!    open 4 ms streams of a stored plan (read by one polling thread), minus before,
 //!    per stream; against the bytes of the plan itself.
+//! 4. **A stalled gateway**: a 4 KiB receive buffer and no reading for
+//!    `BENCH_STALL_SECS` (default 5) during a 1 ms stream, with the kernel's send-buffer
+//!    sizing and with the default bound: how the stream ends and how late its setpoints.
+//! 5. **Lateness on a busy host**: the same stream with the old 100 ms lead and with
+//!    the default, while the plans are posted and a spinning thread per core competes;
+//!    arrival − due time, p50 / p99 / max, and setpoints late or never sent (an abort).
 //!
 //! Run: `cargo bench --bench stream`.
 
@@ -25,17 +31,22 @@ mod server;
 #[path = "../tests/it/support/stream_client.rs"]
 mod stream_client;
 
-use basplan::http::{Config, StreamConfig};
+use basplan::http::{Config, ConnectionLimits, StreamConfig};
 use std::io::{ErrorKind, Read, Write};
 use std::net::TcpStream;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use stream_client::request;
+use stream_client::{request, request_on};
 
 const INTERVAL: f64 = 0.004;
-/// The server's default lead.
-const LEAD: f64 = 0.1;
+/// The lead before this round's default (s), for the busy-host comparison.
+const OLD_LEAD: f64 = 0.1;
+
+/// The server's default lead (s).
+fn lead() -> f64 {
+    StreamConfig::default().default_lead.as_secs_f64()
+}
 
 fn env_f64(name: &str, default: f64) -> f64 {
     std::env::var(name)
@@ -66,7 +77,7 @@ fn store_plan(server: &server::Server, body: &str) -> String {
 /// Timing of one stream: (arrival − scheduled send) per setpoint in ms, and the number
 /// that arrived after their due time. A stream that aborts counts all it did not
 /// deliver as late, and says why.
-fn measure_stream(addr: std::net::SocketAddr, path: &str) -> (Vec<f64>, usize) {
+fn measure_stream(addr: std::net::SocketAddr, path: &str, lead: f64) -> (Vec<f64>, usize) {
     let mut resp = request(addr, "GET", path, &[], None);
     assert_eq!(resp.status, 200, "{path}");
     let (_, header, start) = resp.event().expect("header");
@@ -88,7 +99,7 @@ fn measure_stream(addr: std::net::SocketAddr, path: &str) -> (Vec<f64>, usize) {
             let t = sp["t"].as_f64().expect("t");
             let arrived = at.duration_since(start).as_secs_f64();
             jitter.push((arrived - t) * 1e3);
-            if arrived > t + LEAD {
+            if arrived > t + lead {
                 late += 1;
             }
         }
@@ -191,7 +202,7 @@ fn pacing_under_load(workers: usize, secs: f64, query: &str) {
     let load = background_load(addr, stop.clone());
     let baseline = std::thread::spawn(move || timer_baseline(secs));
     let floor = std::thread::spawn(move || thread_baseline(secs));
-    let (mut jitter, late) = measure_stream(addr, &format!("{long}/{query}"));
+    let (mut jitter, late) = measure_stream(addr, &format!("{long}/{query}"), lead());
     stop.store(true, Ordering::Relaxed);
     let plans: u64 = load.into_iter().map(|h| h.join().expect("load")).sum();
     let (b50, b99, bmax) = stats(&mut baseline.join().expect("baseline"));
@@ -203,7 +214,7 @@ fn pacing_under_load(workers: usize, secs: f64, query: &str) {
     println!(
         "  stream: {} setpoints; arrival - scheduled send: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms; {late} after their due time (lead {} ms)",
         jitter.len(),
-        LEAD * 1e3
+        lead() * 1e3
     );
     println!(
         "  baseline tokio timer (same process, same load): p50 {b50:.3} ms, p99 {b99:.3} ms, max {bmax:.3} ms"
@@ -254,6 +265,116 @@ fn first_setpoint_latency(runs: usize) {
     );
 }
 
+/// Phase 5: lateness (arrival − due time) of a 4 ms stream with the old and the default lead
+/// on a busy host: two clients posting plans and one spinning thread per core.
+fn lateness_on_busy_host(secs: f64) {
+    let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let server = start(cores);
+    let addr = server.addr;
+    let plan = store_plan(&server, &kuka(secs));
+    let stop = Arc::new(AtomicBool::new(false));
+    let load = background_load(addr, stop.clone());
+    let spinners: Vec<_> = (0..cores)
+        .map(|_| {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut x = 0u64;
+                while !stop.load(Ordering::Relaxed) {
+                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                }
+            })
+        })
+        .collect();
+    println!(
+        "lateness on a busy host (2 clients posting plans, {cores} spinning threads), one 4 ms stream of {secs} s per lead; arrival - due time (negative: early):"
+    );
+    for lead in [OLD_LEAD, lead()] {
+        let path = format!("{plan}/stream?interval={INTERVAL}&lead={lead}");
+        let (jitter, late) = measure_stream(addr, &path, lead);
+        let mut lateness: Vec<f64> = jitter.iter().map(|j| j - lead * 1e3).collect();
+        let (p50, p99, max) = stats(&mut lateness);
+        println!(
+            "  lead {:.0} ms: {} setpoints received, p50 {p50:.1} ms, p99 {p99:.1} ms, max {max:.1} ms; {late} late or never sent",
+            lead * 1e3,
+            lateness.len()
+        );
+    }
+    stop.store(true, Ordering::Relaxed);
+    for h in spinners {
+        h.join().expect("spinner");
+    }
+    for h in load {
+        h.join().expect("load");
+    }
+}
+
+/// Phase 4: a gateway with a 4 KiB receive buffer that stops reading for `stall` s during a
+/// 1 ms stream, with the kernel's own send buffer sizing (`0`) and with the default
+/// bound: how the stream ends, and how late the setpoints it still got were.
+fn stalled_gateway(stall: f64) {
+    println!(
+        "stalled gateway: 1 ms NDJSON stream, 4 KiB receive buffer, no reading for {stall} s, --stream-max-lag-s 2:"
+    );
+    let default = ConnectionLimits::default().stream_send_buffer;
+    for send_buffer in [0, default] {
+        let server = server::Server::start(Config {
+            connections: ConnectionLimits {
+                stream_send_buffer: send_buffer,
+                ..ConnectionLimits::default()
+            },
+            ..Config::default()
+        });
+        let plan = store_plan(&server, &kuka(stall + 10.0));
+        let socket = socket2::Socket::new(socket2::Domain::IPV4, socket2::Type::STREAM, None)
+            .expect("socket");
+        socket.set_recv_buffer_size(4096).expect("rcvbuf");
+        socket.connect(&server.addr.into()).expect("connect");
+        let path = format!("{plan}/stream?interval=0.001");
+        let mut resp = request_on(
+            socket.into(),
+            server.addr,
+            "GET",
+            &path,
+            &[("Accept", "application/x-ndjson")],
+            None,
+        );
+        let (_, header, start) = resp.event().expect("header");
+        let lead = header["lead"].as_f64().unwrap_or_else(lead);
+        std::thread::sleep(Duration::from_secs_f64(stall));
+        let (mut worst, mut late, mut received) = (f64::NEG_INFINITY, 0u64, 0u64);
+        let mut how = String::from("closed");
+        while let Some((_, e, at)) = resp.event() {
+            let sps = match e["type"].as_str() {
+                Some("setpoints") => e["setpoints"].as_array().cloned().unwrap_or_default(),
+                Some("end") => {
+                    how = "end (complete)".into();
+                    vec![e["setpoint"].clone()]
+                }
+                _ => {
+                    how = format!("abort {}", e["reason"]);
+                    break;
+                }
+            };
+            for sp in sps {
+                let due = sp["t"].as_f64().unwrap_or(0.0) + lead;
+                let lateness = at.duration_since(start).as_secs_f64() - due;
+                worst = worst.max(lateness);
+                late += u64::from(lateness > 0.0);
+                received += 1;
+            }
+        }
+        println!(
+            "  send buffer {}: {how}; {received} setpoints received, {late} after their due time, the latest {:.2} s late",
+            if send_buffer == 0 {
+                "kernel default (before)".to_owned()
+            } else {
+                format!("{send_buffer} B (default)")
+            },
+            worst.max(0.0)
+        );
+    }
+}
+
 fn main() {
     let secs = env_f64("BENCH_SECS", 30.0);
     let scale_secs = env_f64("BENCH_SCALE_SECS", 8.0);
@@ -263,7 +384,7 @@ fn main() {
         .split(',')
         .filter_map(|n| n.trim().parse().ok())
         .collect();
-    let query = format!("stream?interval={INTERVAL}&lead={LEAD}");
+    let query = format!("stream?interval={INTERVAL}&lead={}", lead());
 
     first_setpoint_latency(env_f64("BENCH_FIRST_RUNS", 100.0) as usize);
 
@@ -272,6 +393,7 @@ fn main() {
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
     pacing_under_load(cores, secs, &query);
     pacing_under_load(cores.saturating_sub(1).max(1), secs, &query);
+    lateness_on_busy_host(secs);
 
     let server = start(cores);
     let addr = server.addr;
@@ -287,7 +409,7 @@ fn main() {
         let readers: Vec<_> = (0..n)
             .map(|_| {
                 let path = format!("{short}/{query}");
-                std::thread::spawn(move || measure_stream(addr, &path))
+                std::thread::spawn(move || measure_stream(addr, &path, lead()))
             })
             .collect();
         let mut all = Vec::new();
@@ -369,4 +491,6 @@ fn main() {
         plan_bytes / 1024.0,
         per_stream / plan_bytes
     );
+
+    stalled_gateway(env_f64("BENCH_STALL_SECS", 5.0));
 }

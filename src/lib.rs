@@ -9,6 +9,7 @@
 pub mod compare;
 #[cfg(feature = "server")]
 pub mod http;
+pub mod json;
 pub mod kinematics;
 pub mod motion;
 mod names;

@@ -246,6 +246,25 @@ pub(crate) struct ServeArgs {
     /// Largest WebSocket window of unacknowledged setpoints.
     #[arg(long, env = "BASPLAN_STREAM_MAX_WINDOW", default_value_t = server_defaults().streams.max_window)]
     pub(crate) stream_max_window: u64,
+    /// Socket send buffer (bytes) of a stream's connection, so that a stalled gateway is
+    /// seen within a fraction of a second; 0 leaves the kernel's automatic sizing.
+    #[arg(long, env = "BASPLAN_STREAM_SEND_BUFFER_BYTES", default_value_t = server_defaults().connections.stream_send_buffer)]
+    pub(crate) stream_send_buffer_bytes: usize,
+    /// URDF robots validated at once; more requests with a URDF wait their turn.
+    #[arg(long, env = "BASPLAN_URDF_WORKERS", default_value_t = server_defaults().urdf_workers as u16, value_parser = clap::value_parser!(u16).range(1..))]
+    pub(crate) urdf_workers: u16,
+    /// Client connections open at once (default: half the open-file limit, at most
+    /// 4096); at the cap a new connection closes the longest-idle one, or is answered
+    /// 503 if none is idle.
+    #[arg(long, env = "BASPLAN_MAX_CONNECTIONS", default_value_t = server_defaults().connections.max_connections as u32, value_parser = clap::value_parser!(u32).range(1..))]
+    pub(crate) max_connections: u32,
+    /// Longest time (s) a request head may take to arrive whole (from its first byte;
+    /// from the connection's opening for its first request).
+    #[arg(long, env = "BASPLAN_HEADER_TIMEOUT_S", default_value_t = server_defaults().connections.header_timeout.as_secs_f64())]
+    pub(crate) header_timeout_s: f64,
+    /// Longest time (s) a keep-alive connection with nothing in progress stays open.
+    #[arg(long, env = "BASPLAN_IDLE_TIMEOUT_S", default_value_t = server_defaults().connections.idle_timeout.as_secs_f64())]
+    pub(crate) idle_timeout_s: f64,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -291,6 +310,13 @@ impl ServeArgs {
                 default_lead: seconds("stream-lead-s", self.stream_lead_s)?,
                 max_window: self.stream_max_window,
                 ..defaults.streams
+            },
+            urdf_workers: usize::from(self.urdf_workers),
+            connections: http::ConnectionLimits {
+                max_connections: self.max_connections as usize,
+                header_timeout: seconds("header-timeout-s", self.header_timeout_s)?,
+                idle_timeout: seconds("idle-timeout-s", self.idle_timeout_s)?,
+                stream_send_buffer: self.stream_send_buffer_bytes,
             },
         })
     }

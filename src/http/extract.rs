@@ -1,10 +1,12 @@
 //! Request extraction with problem+json rejections. axum's `Json` answers its rejections
 //! in plain text and loses the field position; this extractor checks the media type
 //! (415), the size (413, from the declared length or while reading), a stalled body
-//! (408), the JSON syntax (400) and the shape (422 with a JSON pointer), in that order.
+//! (408), the JSON syntax (400), a key named twice (422) and the shape (422 with a JSON
+//! pointer), in that order.
 
 use super::AppState;
 use super::problem::{Problem, ProblemType};
+use crate::json::{JsonError, duplicate_key};
 use crate::{PlanRequest, ValidationError};
 use axum::extract::{FromRequest, Request};
 use axum::http::header;
@@ -65,11 +67,14 @@ impl<T: FromJsonValue> FromRequest<AppState> for Body<T> {
                     format!("the body could not be read: {e}"),
                 )
             })?;
-        let value: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| {
-            Problem::new(
+        let value = crate::json::parse(&bytes).map_err(|e| match e {
+            JsonError::Syntax(e) => Problem::new(
                 ProblemType::MalformedJson,
                 format!("the body is not valid JSON: {e}"),
-            )
+            ),
+            JsonError::DuplicateKey { pointer, key } => {
+                Problem::validation(ValidationError::one(pointer, duplicate_key(&key)))
+            }
         })?;
         T::from_json_value(&value)
             .map(Body)

@@ -32,6 +32,8 @@ pub struct Metrics {
     stream_ends: IntCounterVec,
     stored_plans: IntGauge,
     stored_bytes: IntGauge,
+    connections_open: IntGauge,
+    connection_closes: IntCounterVec,
 }
 
 impl Metrics {
@@ -97,6 +99,17 @@ impl Metrics {
                 &registry,
                 "basplan_stored_plan_bytes",
                 "Bytes held by the plans in the store.",
+            )?,
+            connections_open: gauge(
+                &registry,
+                "basplan_connections_open",
+                "Client connections open now (upgraded WebSocket connections not counted).",
+            )?,
+            connection_closes: counters(
+                &registry,
+                "basplan_connections_closed_by_server_total",
+                "Connections the server closed or refused: header_timeout, idle_timeout, evicted (idle, to make room under --max-connections) or refused (at the cap, none idle).",
+                &["why"],
             )?,
             registry,
         })
@@ -175,6 +188,15 @@ impl Metrics {
     /// A stream ended: `end` when complete, `consumer_gone`, or its abort reason.
     pub fn stream_ended(&self, how: &str) {
         self.stream_ends.with_label_values(&[how]).inc();
+    }
+
+    /// Connections open now.
+    pub fn set_connections(&self, n: usize) {
+        self.connections_open.set(n as i64);
+    }
+    /// A connection closed or refused by the server, and why.
+    pub fn connection_closed(&self, why: &str) {
+        self.connection_closes.with_label_values(&[why]).inc();
     }
 
     /// The exposition text. `stored` is (plans, bytes) in the plan store.

@@ -6,6 +6,7 @@
 //! period.
 
 mod auth;
+mod connections;
 mod extract;
 mod metrics;
 mod negotiate;
@@ -17,6 +18,7 @@ mod schema;
 mod store;
 mod stream;
 
+pub use connections::ConnectionLimits;
 pub use problem::{PROBLEM_JSON, Problem, ProblemType};
 pub use store::StoreBounds;
 pub use stream::StreamConfig;
@@ -24,7 +26,6 @@ pub use stream::StreamConfig;
 use crate::{Limits, RobotLibrary};
 use axum::Router;
 use axum::http::{HeaderName, HeaderValue, Method, Request, header};
-use axum::serve::ListenerExt as _;
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -66,6 +67,12 @@ pub struct Config {
     pub grace: Duration,
     /// Stream bounds and defaults.
     pub streams: StreamConfig,
+    /// URDF robots validated at once; more wait. A megabyte of URDF takes a few hundred
+    /// milliseconds and tens of megabytes to parse, so this bounds the memory that
+    /// concurrent uploads can take.
+    pub urdf_workers: usize,
+    /// Connection bounds.
+    pub connections: ConnectionLimits,
 }
 
 impl Default for Config {
@@ -89,6 +96,8 @@ impl Default for Config {
             cors_origins: Vec::new(),
             grace: Duration::from_secs(10),
             streams: StreamConfig::default(),
+            urdf_workers: 2,
+            connections: ConnectionLimits::default(),
         }
     }
 }
@@ -104,6 +113,7 @@ pub struct AppState {
     openapi_json: axum::body::Bytes,
     shutdown: watch::Sender<bool>,
     streams: Arc<Semaphore>,
+    urdf: Arc<Semaphore>,
     pacer: stream::pacer::Pacer,
 }
 
@@ -133,6 +143,7 @@ impl AppState {
             library: Arc::new(library),
             openapi_json: openapi_json().into(),
             streams: Arc::new(Semaphore::new(config.streams.max_streams)),
+            urdf: Arc::new(Semaphore::new(config.urdf_workers)),
             config: Arc::new(config),
             shutdown: watch::Sender::new(false),
             pacer: stream::pacer::Pacer::start()?,
@@ -145,7 +156,8 @@ impl AppState {
 
     /// Validates a plan request into a task. A URDF robot is an XML document of up to the
     /// body limit, whose parse takes a few hundred milliseconds per megabyte: such a
-    /// request is validated on a blocking thread, not on the runtime that paces streams.
+    /// request is validated on a blocking thread, not on the runtime that paces streams,
+    /// and at most `urdf_workers` at once (the others wait their turn).
     /// The outer error is that thread failing; the inner one the request's problems.
     async fn task(
         &self,
@@ -154,17 +166,28 @@ impl AppState {
         if !matches!(request.robot, crate::task::RobotRef::Urdf(_)) {
             return Ok(request.validate(&self.library, &self.config.limits));
         }
-        let (library, limits) = (self.library.clone(), self.config.limits.clone());
-        tokio::task::spawn_blocking(move || request.validate(&library, &limits))
+        let permit = self
+            .urdf
+            .clone()
+            .acquire_owned()
             .await
-            .map_err(|e| problem::Problem::internal(format!("validation stopped: {e}")))
+            .map_err(|_| problem::Problem::internal("the URDF validation slots were closed"))?;
+        let (library, limits) = (self.library.clone(), self.config.limits.clone());
+        tokio::task::spawn_blocking(move || {
+            let _permit = permit;
+            request.validate(&library, &limits)
+        })
+        .await
+        .map_err(|e| problem::Problem::internal(format!("validation stopped: {e}")))
     }
 }
 
 /// The routes and their OpenAPI document, from one definition. `guard` wraps the `/v1`
-/// routes (with the token check when serving; unchanged for the document).
+/// routes and `/metrics` (with the token check when serving; unchanged for the
+/// document). Probes stay open, as a load balancer or kubelet sends no token; metrics
+/// tell how busy the service is and what it plans, so they are not.
 fn routes(
-    guard: impl FnOnce(OpenApiRouter<AppState>) -> OpenApiRouter<AppState>,
+    guard: impl Fn(OpenApiRouter<AppState>) -> OpenApiRouter<AppState>,
 ) -> OpenApiRouter<AppState> {
     let v1 = OpenApiRouter::new()
         .routes(routes!(
@@ -183,7 +206,9 @@ fn routes(
         .nest("/v1", guard(v1))
         .routes(routes!(routes::ops::healthz))
         .routes(routes!(routes::ops::readyz))
-        .routes(routes!(routes::ops::metrics))
+        .merge(guard(
+            OpenApiRouter::new().routes(routes!(routes::ops::metrics)),
+        ))
 }
 
 /// The OpenAPI document, with the bounds validation enforces.
@@ -225,13 +250,14 @@ impl MakeRequestId for NextRequestId {
 /// The whole application: routes, fallbacks, auth, CORS, metrics, tracing, request ids.
 pub fn app(state: AppState) -> Router {
     let auth = axum::middleware::from_fn_with_state(state.clone(), auth::require_token);
-    let (api, _) = routes(|v1| v1.route_layer(auth)).split_for_parts();
+    let (api, _) = routes(|v1| v1.route_layer(auth.clone())).split_for_parts();
     let config = state.config.clone();
     let mut router = api
         .merge(routes::docs::router())
         .merge(routes::dashboard::router())
         .fallback(problem::no_route)
         .method_not_allowed_fallback(problem::wrong_method)
+        .layer(axum::middleware::from_fn(connections::bound_head))
         .layer(axum::middleware::from_fn_with_state(
             state.metrics.clone(),
             metrics::count_requests,
@@ -288,7 +314,7 @@ pub fn app(state: AppState) -> Router {
 
 /// Serves `state` on `listener` until `signal` resolves, then lets open requests finish
 /// for the configured grace period; requests still open after it are dropped, which
-/// cancels their solves.
+/// cancels their solves. Each connection is served under [`ConnectionLimits`].
 pub async fn serve(
     listener: TcpListener,
     state: AppState,
@@ -296,27 +322,41 @@ pub async fn serve(
 ) -> std::io::Result<()> {
     let grace = state.config.grace;
     let shutdown = state.shutdown.clone();
-    let mut draining = shutdown.subscribe();
-    // Answers are written in one go; do not let Nagle hold back their last segment.
-    let listener = listener.tap_io(|tcp| {
-        let _ = tcp.set_nodelay(true);
-    });
-    let server = axum::serve(listener, app(state)).with_graceful_shutdown(async move {
-        signal.await;
-        tracing::info!("shutdown signal: draining open requests");
-        shutdown.send_replace(true);
-    });
-    let deadline = async move {
-        let _ = draining.wait_for(|&d| d).await;
-        tokio::time::sleep(grace).await;
-    };
-    tokio::select! {
-        r = server => r,
-        () = deadline => {
-            tracing::warn!(grace_s = grace.as_secs_f64(), "grace period over; dropping open requests");
-            Ok(())
+    let connections = Arc::new(connections::Connections::new(
+        state.config.connections.clone(),
+        state.metrics.clone(),
+    ));
+    let app = app(state);
+    let mut open = tokio::task::JoinSet::new();
+    let mut signal = std::pin::pin!(signal);
+    loop {
+        tokio::select! {
+            () = &mut signal => break,
+            accepted = listener.accept() => match accepted {
+                Ok((tcp, _)) => {
+                    open.spawn(connections.clone().serve(tcp, app.clone(), shutdown.subscribe()));
+                }
+                Err(e) => {
+                    // Out of descriptors (or a connection reset before it was taken):
+                    // wait a little rather than spin; the cap keeps this rare.
+                    tracing::warn!(error = %e, "accept failed");
+                    tokio::time::sleep(Duration::from_millis(100)).await;
+                }
+            },
+            Some(_) = open.join_next(), if !open.is_empty() => {}
         }
     }
+    tracing::info!("shutdown signal: draining open requests");
+    shutdown.send_replace(true);
+    drop(listener);
+    let drained = async { while open.join_next().await.is_some() {} };
+    if tokio::time::timeout(grace, drained).await.is_err() {
+        tracing::warn!(
+            grace_s = grace.as_secs_f64(),
+            "grace period over; dropping open requests"
+        );
+    }
+    Ok(())
 }
 
 /// Resolves on SIGTERM or Ctrl-C.

@@ -70,7 +70,7 @@ impl Modify for BearerScheme {
                 HttpBuilder::new()
                     .scheme(HttpAuthScheme::Bearer)
                     .description(Some(
-                        "Required on /v1/* when the server runs with --token (BASPLAN_TOKEN)",
+                        "Required on /v1/* and /metrics when the server runs with --token (BASPLAN_TOKEN)",
                     ))
                     .build(),
             ),
@@ -225,7 +225,7 @@ impl IntoResponses for JointTrajectoryErrors {
     }
 }
 
-/// Errors of a list that needs no input.
+/// Errors of a list that needs no input (and of `/metrics`).
 pub struct ListErrors;
 
 impl IntoResponses for ListErrors {

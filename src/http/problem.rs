@@ -37,16 +37,22 @@ pub enum ProblemType {
     BodyTimeout,
     /// 413: the body is over the limit.
     BodyTooLarge,
+    /// 414: the request target is longer than the server reads.
+    UriTooLong,
     /// 415: the body is not JSON by its `Content-Type`.
     UnsupportedMediaType,
     /// 422: the request is well-formed but cannot be planned; `errors` lists each field.
     Validation,
+    /// 431: the request's header fields are larger than the server reads.
+    HeadersTooLarge,
     /// 500: a fault of the server.
     Internal,
     /// 503: every solve worker is busy.
     Busy,
     /// 503: every stream slot is taken.
     TooManyStreams,
+    /// 503: every connection slot is taken by a connection with a request in progress.
+    TooManyConnections,
     /// 503: the solve passed the time limit.
     SolveTimeout,
     /// 503: the server is shutting down.
@@ -55,7 +61,7 @@ pub enum ProblemType {
 
 impl ProblemType {
     /// Every kind, for the OpenAPI document.
-    pub const ALL: [ProblemType; 16] = [
+    pub const ALL: [ProblemType; 19] = [
         ProblemType::MalformedJson,
         ProblemType::BadBody,
         ProblemType::WebsocketRequired,
@@ -65,11 +71,14 @@ impl ProblemType {
         ProblemType::NotAcceptable,
         ProblemType::BodyTimeout,
         ProblemType::BodyTooLarge,
+        ProblemType::UriTooLong,
         ProblemType::UnsupportedMediaType,
         ProblemType::Validation,
+        ProblemType::HeadersTooLarge,
         ProblemType::Internal,
         ProblemType::Busy,
         ProblemType::TooManyStreams,
+        ProblemType::TooManyConnections,
         ProblemType::SolveTimeout,
         ProblemType::ShuttingDown,
     ];
@@ -85,10 +94,14 @@ impl ProblemType {
             NotAcceptable => StatusCode::NOT_ACCEPTABLE,
             BodyTimeout => StatusCode::REQUEST_TIMEOUT,
             BodyTooLarge => StatusCode::PAYLOAD_TOO_LARGE,
+            UriTooLong => StatusCode::URI_TOO_LONG,
             UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
             Validation => StatusCode::UNPROCESSABLE_ENTITY,
+            HeadersTooLarge => StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE,
             Internal => StatusCode::INTERNAL_SERVER_ERROR,
-            Busy | TooManyStreams | SolveTimeout | ShuttingDown => StatusCode::SERVICE_UNAVAILABLE,
+            Busy | TooManyStreams | TooManyConnections | SolveTimeout | ShuttingDown => {
+                StatusCode::SERVICE_UNAVAILABLE
+            }
         }
     }
 
@@ -105,11 +118,14 @@ impl ProblemType {
             NotAcceptable => "Not acceptable",
             BodyTimeout => "Body too slow",
             BodyTooLarge => "Body too large",
+            UriTooLong => "Request target too long",
             UnsupportedMediaType => "Unsupported media type",
             Validation => "Invalid request",
+            HeadersTooLarge => "Header fields too large",
             Internal => "Internal error",
             Busy => "All solve workers are busy",
             TooManyStreams => "Too many streams",
+            TooManyConnections => "Too many connections",
             SolveTimeout => "Solve timed out",
             ShuttingDown => "Shutting down",
         }
@@ -164,14 +180,37 @@ impl Problem {
     }
 
     /// 422: a well-formed request that cannot be planned; lists every bad field.
+    ///
+    /// An answer stays small whatever was sent: at most [`MAX_LISTED_ERRORS`] entries,
+    /// each message cut at [`MAX_MESSAGE_CHARS`] (a parser's message may quote much of a
+    /// megabyte document back).
     pub fn validation(e: ValidationError) -> Self {
-        let detail = if e.errors.len() == 1 {
-            format!("{}: {}", e.errors[0].pointer, e.errors[0].message)
+        let total = e.errors.len();
+        let mut errors: Vec<FieldError> = e
+            .errors
+            .into_iter()
+            .take(MAX_LISTED_ERRORS)
+            .map(|mut f| {
+                f.message = shortened(f.message);
+                f
+            })
+            .collect();
+        let detail = if total == 1 {
+            format!("{}: {}", errors[0].pointer, errors[0].message)
         } else {
-            format!("{} fields are invalid; see errors", e.errors.len())
+            format!("{total} fields are invalid; see errors")
         };
+        if total > MAX_LISTED_ERRORS {
+            errors.push(FieldError {
+                pointer: String::new(),
+                message: format!(
+                    "{} more errors are not listed; fix these first",
+                    total - MAX_LISTED_ERRORS
+                ),
+            });
+        }
         Self {
-            errors: e.errors,
+            errors,
             ..Self::new(ProblemType::Validation, detail)
         }
     }
@@ -184,6 +223,23 @@ impl Problem {
     /// The status as a `StatusCode`.
     pub fn status_code(&self) -> StatusCode {
         StatusCode::from_u16(self.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR)
+    }
+}
+
+/// Most field errors one answer lists.
+pub const MAX_LISTED_ERRORS: usize = 100;
+/// Longest message of one field error, in characters.
+pub const MAX_MESSAGE_CHARS: usize = 1_000;
+
+/// `message`, cut at [`MAX_MESSAGE_CHARS`] characters with a note of how much was left.
+fn shortened(message: String) -> String {
+    match message.char_indices().nth(MAX_MESSAGE_CHARS) {
+        None => message,
+        Some((end, _)) => format!(
+            "{}… ({} more bytes not shown)",
+            &message[..end],
+            message.len() - end
+        ),
     }
 }
 

@@ -3,6 +3,7 @@
 //! or a list of field errors. Unknown fields are rejected so that a misspelt parameter
 //! is an error rather than a silently ignored default.
 
+use crate::json::JsonError;
 use crate::robot::{RobotDescription, UrdfRobot};
 use crate::solve::SolverRequest;
 use crate::validation::{ValidationError, json_pointer};
@@ -229,8 +230,12 @@ pub struct WorkspaceRequest {
 impl PlanRequest {
     /// Parses JSON text, naming the field (as a JSON pointer) when the shape is wrong.
     pub fn from_json(text: &str) -> Result<Self, ValidationError> {
-        let value: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| ValidationError::one("", format!("malformed JSON: {e}")))?;
+        let value = crate::json::parse(text.as_bytes()).map_err(|e| match e {
+            JsonError::Syntax(e) => ValidationError::one("", format!("malformed JSON: {e}")),
+            JsonError::DuplicateKey { pointer, key } => {
+                ValidationError::one(pointer, crate::json::duplicate_key(&key))
+            }
+        })?;
         Self::from_value(&value)
     }
 

@@ -77,8 +77,10 @@ pub(crate) fn validate_velocity(
     let w = p.within("/velocity_limit/w", v.w, SIGNED_RATE);
     let omega = p.within("/velocity_limit/omega", v.omega, SIGNED_RATE);
     let (h, w, omega) = (h?, w?, omega?);
-    // The smallest value φ(t) takes over all t.
-    let floor = if omega == 0.0 { h } else { h - w.abs() };
+    // The smallest value φ(t) takes over all t for ω ≠ 0. With ω = 0 the limit is h, but
+    // the rule is the one the README states for every ω: a request with |w| ≥ h asks for a
+    // limit that is not positive for some ω, which is more likely a mistake than meant.
+    let floor = h - w.abs();
     if floor <= 0.0 {
         p.push(
             "/velocity_limit/h",

@@ -418,7 +418,7 @@ fn a_solve_past_the_time_limit_is_stopped() {
 }
 
 #[test]
-fn token_guards_v1_only() {
+fn token_guards_v1_and_metrics_only() {
     let server = Server::start(Config {
         token: Some("s3cret-token".into()),
         ..config()
@@ -452,10 +452,24 @@ fn token_guards_v1_only() {
         .send()
         .expect("POST");
     assert_eq!(ok.status(), StatusCode::CREATED);
-    for open in ["/healthz", "/readyz", "/metrics", "/openapi.json"] {
+    for open in ["/healthz", "/readyz", "/openapi.json"] {
         let r = c.get(server.url(open)).send().expect("GET");
         assert_eq!(r.status(), StatusCode::OK, "{open}");
     }
+    // Metrics say how busy the service is and what it plans: they take the token too.
+    let r = c.get(server.url("/metrics")).send().expect("GET");
+    problem(r, StatusCode::UNAUTHORIZED);
+    let r = c
+        .get(server.url("/metrics"))
+        .bearer_auth("s3cret-token")
+        .send()
+        .expect("GET");
+    assert_eq!(r.status(), StatusCode::OK);
+    assert!(
+        r.text()
+            .expect("text")
+            .contains("basplan_http_requests_total")
+    );
 }
 
 #[test]

@@ -8,6 +8,7 @@ mod cli;
 mod comparison;
 mod dashboard;
 mod golden;
+mod hardening;
 mod http_api;
 mod kinematics;
 mod layering;

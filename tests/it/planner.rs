@@ -528,5 +528,8 @@ fn motion_limits_of_a_request_are_checked_at_their_fields() {
     req["acceleration_limit"] = json!({ "scale": 0.5 });
     let plan = body(&run(&req));
     let kept = plan["motion"]["max_accelerations"][0].as_f64();
-    assert!(kept.is_some_and(|a| (a - 8.57 * 0.5).abs() < 1e-12), "{kept:?}");
+    assert!(
+        kept.is_some_and(|a| (a - 8.57 * 0.5).abs() < 1e-12),
+        "{kept:?}"
+    );
 }

@@ -1,7 +1,8 @@
-//! Liveness, readiness and metrics: open even when a token guards `/v1`.
+//! Liveness and readiness, open even when a token guards `/v1`; metrics, which need the
+//! token like `/v1` when one is set.
 
 use crate::http::AppState;
-use crate::http::openapi::NotReady;
+use crate::http::openapi::{ListErrors, NotReady};
 use crate::http::problem::{Problem, ProblemType, shutting_down};
 use axum::Json;
 use axum::extract::State;
@@ -45,9 +46,11 @@ pub async fn readyz(State(st): State<AppState>) -> Result<Json<Status>, Problem>
     Ok(Json(status(&st, "ready")))
 }
 
-/// Prometheus metrics (text format 0.0.4).
+/// Prometheus metrics (text format 0.0.4). With `--token`, scrape with the bearer token
+/// (Prometheus `authorization: {credentials: ...}`).
 #[utoipa::path(get, path = "/metrics", tag = "operations",
-    responses((status = 200, description = "Metrics", body = String, content_type = "text/plain; version=0.0.4")))]
+    security((), ("bearer" = [])),
+    responses((status = 200, description = "Metrics", body = String, content_type = "text/plain; version=0.0.4"), ListErrors))]
 pub async fn metrics(State(st): State<AppState>) -> Response {
     (
         [(

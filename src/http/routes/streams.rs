@@ -2,6 +2,7 @@
 //! Each handler validates, takes a stream slot, and hands a [`Stream`] to the one driver.
 
 use crate::http::AppState;
+use crate::http::connections::Connection;
 use crate::http::extract::Body;
 use crate::http::extract::query;
 use crate::http::negotiate::{best, not_acceptable};
@@ -19,7 +20,7 @@ use crate::setpoints::{Cursor, Grid, Guard};
 use crate::task::PlanRequest;
 use crate::{Trajectory, ValidationError};
 use axum::extract::ws::{Message, WebSocketUpgrade, rejection::WebSocketUpgradeRejection};
-use axum::extract::{Path, RawQuery, State};
+use axum::extract::{Extension, Path, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use futures_util::StreamExt as _;
@@ -53,6 +54,7 @@ use tokio_stream::wrappers::ReceiverStream;
 )]
 pub async fn stream_plan(
     State(st): State<AppState>,
+    conn: Option<Extension<Connection>>,
     Path(id): Path<String>,
     RawQuery(raw): RawQuery,
     headers: HeaderMap,
@@ -67,6 +69,7 @@ pub async fn stream_plan(
         return Ok(StatusCode::NO_CONTENT.into_response());
     }
     let stream = stored_stream(&st, id, traj, grid, options, None)?;
+    bound_send_buffer(&st, conn);
     Ok(body_response(&st, stream, encoding, StatusCode::OK))
 }
 
@@ -93,6 +96,7 @@ pub async fn stream_plan(
 )]
 pub async fn create_stream(
     State(st): State<AppState>,
+    conn: Option<Extension<Connection>>,
     RawQuery(raw): RawQuery,
     headers: HeaderMap,
     Body(request): Body<PlanRequest>,
@@ -133,6 +137,7 @@ pub async fn create_stream(
         open,
         pacer: st.pacer.clone(),
     };
+    bound_send_buffer(&st, conn);
     let mut resp = body_response(&st, stream, encoding, StatusCode::CREATED);
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/plans/{id}")) {
         resp.headers_mut().insert(header::LOCATION, v);
@@ -162,6 +167,7 @@ pub async fn create_stream(
 )]
 pub async fn stream_plan_ws(
     State(st): State<AppState>,
+    conn: Option<Extension<Connection>>,
     Path(id): Path<String>,
     RawQuery(raw): RawQuery,
     upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
@@ -174,6 +180,7 @@ pub async fn stream_plan_ws(
     let window = Some(options.window);
     let stream = stored_stream(&st, id, traj, grid, options, window)?;
     let shutdown = st.shutdown.subscribe();
+    bound_send_buffer(&st, conn);
     Ok(upgrade.on_upgrade(move |socket| async move {
         let (sink, mut incoming) = socket.split();
         let (controls_tx, controls) = mpsc::channel(64);
@@ -328,6 +335,18 @@ fn stored_stream(
 }
 
 /// Runs `stream` into a response body in `encoding`.
+/// Bounds the socket send buffer of a stream's connection (`--stream-send-buffer-bytes`),
+/// so that a gateway that stops reading fills it in a fraction of a second and the
+/// driver's lag check (`--stream-max-lag-s`) sees the stall where it happens.
+fn bound_send_buffer(st: &AppState, conn: Option<Extension<Connection>>) {
+    let bytes = st.config.connections.stream_send_buffer;
+    if let Some(Extension(conn)) = conn
+        && bytes > 0
+    {
+        conn.bound_send_buffer(bytes);
+    }
+}
+
 fn body_response(
     st: &AppState,
     stream: Stream,

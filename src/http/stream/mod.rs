@@ -49,7 +49,11 @@ impl Default for StreamConfig {
             heartbeat: Duration::from_secs(5),
             max_lag: Duration::from_secs(2),
             buffer_events: 16,
-            default_lead: Duration::from_millis(100),
+            // Measured on a 2-core host with every core busy (`cargo bench --bench
+            // stream`, lateness on a busy host): stalls of over 100 ms occur, so 0.1 s
+            // aborted streams `late`; 0.5 s keeps a margin at a gateway buffer of 500
+            // setpoints at 1 ms.
+            default_lead: Duration::from_millis(500),
             max_window: 100_000,
         }
     }

@@ -26,7 +26,19 @@ pub fn request(
     headers: &[(&str, &str)],
     body: Option<&str>,
 ) -> StreamResponse {
-    let mut tcp = TcpStream::connect(addr).expect("connect");
+    let tcp = TcpStream::connect(addr).expect("connect");
+    request_on(tcp, addr, method, path, headers, body)
+}
+
+/// [`request`] on a socket the caller connected (with its own buffer sizes).
+pub fn request_on(
+    mut tcp: TcpStream,
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: Option<&str>,
+) -> StreamResponse {
     tcp.set_nodelay(true).expect("nodelay");
     tcp.set_read_timeout(Some(Duration::from_secs(60)))
         .expect("timeout");
