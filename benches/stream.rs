@@ -66,8 +66,16 @@ fn kuka(duration: f64) -> String {
     req.to_string()
 }
 
+/// Stores a plan, retrying while every worker is busy with the background load.
 fn store_plan(server: &server::Server, body: &str) -> String {
-    let resp = request(server.addr, "POST", "/v1/plans", &[], Some(body));
+    let mut resp = request(server.addr, "POST", "/v1/plans", &[], Some(body));
+    for _ in 0..1000 {
+        if resp.status != 503 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+        resp = request(server.addr, "POST", "/v1/plans", &[], Some(body));
+    }
     assert_eq!(resp.status, 201);
     let loc = resp.header("location").expect("location").to_owned();
     drop(resp.text());
@@ -266,15 +274,16 @@ fn first_setpoint_latency(runs: usize) {
 }
 
 /// Phase 5: lateness (arrival − due time) of a 4 ms stream with the old and the default lead
-/// on a busy host: two clients posting plans and one spinning thread per core.
+/// on a busy host: two clients posting plans and `BENCH_SPINNERS` (default 4 per core)
+/// spinning threads.
 fn lateness_on_busy_host(secs: f64) {
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
     let server = start(cores);
     let addr = server.addr;
-    let plan = store_plan(&server, &kuka(secs));
     let stop = Arc::new(AtomicBool::new(false));
     let load = background_load(addr, stop.clone());
-    let spinners: Vec<_> = (0..cores)
+    let spinning = env_f64("BENCH_SPINNERS", (4 * cores) as f64) as usize;
+    let spinners: Vec<_> = (0..spinning)
         .map(|_| {
             let stop = stop.clone();
             std::thread::spawn(move || {
@@ -286,9 +295,11 @@ fn lateness_on_busy_host(secs: f64) {
         })
         .collect();
     println!(
-        "lateness on a busy host (2 clients posting plans, {cores} spinning threads), one 4 ms stream of {secs} s per lead; arrival - due time (negative: early):"
+        "lateness on a busy host (2 clients posting plans, {spinning} spinning threads on {cores} cores), one 4 ms stream of {secs} s per lead; arrival - due time (negative: early):"
     );
     for lead in [OLD_LEAD, lead()] {
+        // Stored just before, so that the load's own plans cannot have evicted it.
+        let plan = store_plan(&server, &kuka(secs));
         let path = format!("{plan}/stream?interval={INTERVAL}&lead={lead}");
         let (jitter, late) = measure_stream(addr, &path, lead);
         let mut lateness: Vec<f64> = jitter.iter().map(|j| j - lead * 1e3).collect();
@@ -393,7 +404,7 @@ fn main() {
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
     pacing_under_load(cores, secs, &query);
     pacing_under_load(cores.saturating_sub(1).max(1), secs, &query);
-    lateness_on_busy_host(secs);
+    lateness_on_busy_host(secs.min(15.0));
 
     let server = start(cores);
     let addr = server.addr;

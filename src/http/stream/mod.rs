@@ -49,10 +49,9 @@ impl Default for StreamConfig {
             heartbeat: Duration::from_secs(5),
             max_lag: Duration::from_secs(2),
             buffer_events: 16,
-            // Measured on a 2-core host with every core busy (`cargo bench --bench
-            // stream`, lateness on a busy host): stalls of over 100 ms occur, so 0.1 s
-            // aborted streams `late`; 0.5 s keeps a margin at a gateway buffer of 500
-            // setpoints at 1 ms.
+            // On a busy 2-core host, 4 ms streams were found 149 ms behind and aborted
+            // `late` with the earlier 0.1 s; 0.5 s leaves a margin of several such
+            // stalls and is a gateway buffer of 500 setpoints at 1 ms.
             default_lead: Duration::from_millis(500),
             max_window: 100_000,
         }
