@@ -2,7 +2,11 @@
 //! is built: the largest acceleration and jerk over each limit (from the pieces' own
 //! profiles, exact over continuous time, so at least what any 1 ms sampling could see),
 //! and the end effector's largest distance from the target, sampled every
-//! [`DEVIATION_STEP`] (a gateway's strictest rate) with the robot's own kinematics.
+//! [`DEVIATION_STEP`] (a gateway's strictest rate) with the robot's own kinematics, or
+//! [`DEVIATION_POINTS`] times per sample interval where that is coarser: a piece is one
+//! smooth quintic over `Ts` against a smooth path, so its deviation changes on the scale
+//! of the piece, and 1 ms over a 0.2 s piece cost more than the solve (30,000 forward
+//! kinematics on the paper's 30 s case).
 
 use crate::motion::{MotionSpec, Piece, State};
 use crate::task::Task;
@@ -10,11 +14,14 @@ use crate::trajectory::MotionFigures;
 
 /// The sampling of the path deviation (s): what a 1 kHz gateway sees.
 pub(crate) const DEVIATION_STEP: f64 = 1e-3;
+/// The fewest points per sample interval at which the deviation is sampled.
+pub(crate) const DEVIATION_POINTS: f64 = 32.0;
 
 /// Gathers [`MotionFigures`] over the pieces of one plan, in order.
 pub(crate) struct Figures<'a> {
     task: &'a Task,
     spec: &'a MotionSpec,
+    step: f64,
     next: u64,
     state: State,
     pub figures: MotionFigures,
@@ -25,6 +32,7 @@ impl<'a> Figures<'a> {
         Self {
             task,
             spec,
+            step: DEVIATION_STEP.max(spec.sample_interval / DEVIATION_POINTS),
             next: 0,
             state: State::rest(&vec![0.0; spec.dof()]),
             figures: MotionFigures::default(),
@@ -41,7 +49,7 @@ impl<'a> Figures<'a> {
         let chain = self.task.robot.chain();
         let end = t0 + piece.span();
         loop {
-            let t = self.next as f64 * DEVIATION_STEP;
+            let t = self.next as f64 * self.step;
             if t >= end {
                 break;
             }

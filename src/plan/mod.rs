@@ -75,7 +75,14 @@ pub fn plan_with(
     let target0 = task.target(0);
     task.velocity.limits_at(0.0, &mut limit);
     let mut position = chain.position(&current);
-    traj.push(&current, position, target0, &limit, false);
+    let band = task.accept.error_band;
+    traj.push(
+        &current,
+        position,
+        target0,
+        &limit,
+        (position - target0).norm() > band,
+    );
     on_sample(&current, &limit);
     let mut previous_fitness = (target0 - position).norm_squared();
 
@@ -118,13 +125,15 @@ pub fn plan_with(
             &mut current,
             cancel,
         )?;
-        let (fitness, accepted) = (found.fitness, found.accepted);
         counters.rounds += found.rounds;
         counters.fk_evaluations += objective.evaluations();
         position = chain.position(&current);
-        traj.push(&current, position, target, &limit, !accepted);
+        // Flagged by the band itself, whatever the accept rule took: a sample accepted
+        // because it beat the previous one is outside the band too.
+        let outside = (position - target).norm() > band;
+        traj.push(&current, position, target, &limit, outside);
         on_sample(&current, &limit);
-        previous_fitness = fitness;
+        previous_fitness = found.fitness;
         let motion_started = Instant::now();
         motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece));
         motion_time += motion_started.elapsed();
@@ -230,6 +239,7 @@ mod tests {
             "{} rounds",
             traj.summary().rounds
         );
-        assert_eq!(traj.summary().flagged_samples, 10);
+        // Every sample is outside the band, the start (5 m from the arm) included.
+        assert_eq!(traj.summary().flagged_samples, 11);
     }
 }

@@ -58,8 +58,6 @@ fn smallest_root(a: f64, b: f64, c: f64) -> Option<f64> {
 pub(crate) struct Found {
     /// Its fitness (squared distance from the target, plus any workspace penalty).
     pub fitness: f64,
-    /// Whether the accept rule took it as within the band (or within its budget).
-    pub accepted: bool,
     /// Solver rounds spent.
     pub rounds: u64,
 }
@@ -123,18 +121,10 @@ impl<'a> Search<'a> {
         let start_fitness = fitness;
         let band2 = self.band2;
         if self.smooth && fitness <= band2 {
-            return Ok(Found {
-                fitness,
-                accepted: true,
-                rounds: 0,
-            });
+            return Ok(Found { fitness, rounds: 0 });
         }
         let accept = &self.task.accept;
-        let mut found = Found {
-            fitness,
-            accepted: false,
-            rounds: 0,
-        };
+        let mut found = Found { fitness, rounds: 0 };
         let started = Instant::now();
         for attempt in 0..accept.max_rounds {
             // Also between rounds: one sample of a large population can take seconds.
@@ -153,12 +143,7 @@ impl<'a> Search<'a> {
                 Some(Budget::Evaluations(n)) => objective.evaluations() >= n,
                 Some(Budget::Time(t)) => started.elapsed() >= t,
             };
-            if done {
-                found.accepted = accept.budget.is_none() || f <= band2;
-                break;
-            }
-            if !improved && self.solver.is_deterministic() {
-                found.accepted = accept.budget.is_some() && f <= band2;
+            if done || (!improved && self.solver.is_deterministic()) {
                 break;
             }
         }

@@ -31,11 +31,15 @@ pub struct Summary {
     /// Largest `|jerk_i| / limit_i` of the executable motion, likewise; below 1.
     pub max_jerk_ratio: f64,
     /// Largest distance between the executable motion's end effector and the target at
-    /// the same time, start and stop included (m), sampled every 1 ms (8 times a sample
+    /// the same time, start and stop included (m), sampled every 1 ms (32 times a sample
     /// interval when that is coarser).
     pub path_deviation: f64,
-    /// Samples where the error band could not be met within the round cap.
+    /// Samples outside the error band (`error > error_band`): the band could not be met
+    /// within the velocity limits and the round cap. The accept rule may still have taken
+    /// such a sample because it beat the previous one; it is flagged all the same.
     pub flagged_samples: u64,
+    /// Samples within the error band; with `flagged_samples`, every sample.
+    pub samples_within_band: u64,
     /// Solver rounds over all samples.
     pub rounds: u64,
     /// Forward-kinematics evaluations over all samples (a Jacobian counts as one).
@@ -122,13 +126,14 @@ impl Trajectory {
             0.0
         };
         s.flagged_samples = self.flagged.iter().filter(|&&f| f).count() as u64;
+        s.samples_within_band = n as u64 - s.flagged_samples;
         s.steady_state = self.steady_state(steady_from);
         s.steady_state.path_deviation = motion.steady_path_deviation;
         if s.flagged_samples > 0 {
             let first = self.flagged.iter().position(|&f| f).unwrap_or(0);
             self.warnings.push(format!(
-                "{} of {} samples could not reach the error band within the velocity limits and round cap \
-                 (first at t = {} s); their best reachable joints were taken, no limit was broken",
+                "{} of {} samples are outside the error band: it could not be reached within the velocity \
+                 limits and round cap (first at t = {} s); their best reachable joints were taken, no limit was broken",
                 s.flagged_samples,
                 n,
                 self.t(first)

@@ -14,6 +14,10 @@
 //! same figures (of the sweeps only `c1=25`, which fails every run, moves in the third
 //! digit).
 //!
+//! The three `ws` flagged counts rose (20, 20, 35 to 52, 51, 38) when samples began to
+//! be flagged by the error band itself (issue 16): a sample the accept rule took because
+//! it beat the previous one, but outside the band, now counts. Their hashes are unchanged.
+//!
 //! A change that alters any hash changes what the planner computes and must say so.
 
 use crate::support::requests::{example, run};
@@ -188,21 +192,21 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
         r#"{"algorithm":"bas","seed":7}"#,
         0xa016d2a375ce0556,
         344859,
-        20,
+        52,
     ),
     (
         "ws",
         r#"{"algorithm":"bas","predict":false,"seed":7}"#,
         0x2275fe1482b4ec34,
         349814,
-        20,
+        51,
     ),
     (
         "ws",
         r#"{"algorithm":"dls","seed":7}"#,
         0x45896bc5ededc13d,
         954,
-        35,
+        38,
     ),
 ];
 

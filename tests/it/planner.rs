@@ -2,6 +2,7 @@
 //! reproducibility, cancellation, workspace, infeasible paths, every path kind, and
 //! validation of bad input.
 
+use crate::support::oracle;
 use crate::support::requests::*;
 use basplan::{Limits, PlanError, PlanRequest};
 use proptest::prelude::*;
@@ -191,7 +192,7 @@ fn workspace_box_is_never_left() {
     assert!(
         traj.warnings()
             .iter()
-            .any(|w| w.contains("could not reach"))
+            .any(|w| w.contains("outside the error band"))
     );
     assert!(
         checked.max_error > 0.02,
@@ -532,4 +533,39 @@ fn motion_limits_of_a_request_are_checked_at_their_fields() {
         kept.is_some_and(|a| (a - 8.57 * 0.5).abs() < 1e-12),
         "{kept:?}"
     );
+}
+
+/// A sample is flagged when it is outside the band, whatever the accept rule took: on an
+/// unreachable circle every sample, the start included, is outside it (recomputed with
+/// the independent kinematics), and that is the count the summary gives.
+#[test]
+fn flagged_samples_are_the_samples_outside_the_band() {
+    let mut req = kuka();
+    req["path"]["center"] = json!([1.3, 0.3, 1.0]);
+    req["duration"] = json!(4.0);
+    for algorithm in ["bas", "dls"] {
+        let mut r = req.clone();
+        r["solver"] = json!({ "algorithm": algorithm, "seed": 5, "max_rounds": 30 });
+        let traj = run(&r);
+        let plan = body(&traj);
+        let arm = oracle::built_in("kuka-iiwa7-r800");
+        let band = 1e-5;
+        let samples = plan["samples"].as_array().expect("samples");
+        let outside = samples
+            .iter()
+            .enumerate()
+            .filter(|(k, s)| {
+                let q: Vec<f64> = serde_json::from_value(s["joints"].clone()).expect("joints");
+                let t = s["t"].as_f64().expect("t");
+                (arm.position(&q) - oracle::target(&r, *k, t)).norm() > band
+            })
+            .count() as u64;
+        let summary = traj.summary();
+        assert_eq!(outside, samples.len() as u64, "{algorithm}");
+        assert_eq!(summary.flagged_samples, outside, "{algorithm}");
+        assert_eq!(
+            summary.samples_within_band + summary.flagged_samples,
+            samples.len() as u64
+        );
+    }
 }
