@@ -302,7 +302,8 @@ pub fn app(state: AppState) -> Router {
                     |resp: &axum::response::Response, latency: Duration, _: &tracing::Span| {
                         tracing::info!(
                             status = resp.status().as_u16(),
-                            latency_ms = latency.as_secs_f64() * 1e3,
+                            // Whole microseconds: `0.055`, not `0.054883999999999995`.
+                            latency_ms = (latency.as_secs_f64() * 1e6).round() / 1e3,
                             "answered"
                         );
                     },

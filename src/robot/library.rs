@@ -75,7 +75,9 @@ pub enum LibraryError {
         message: String,
     },
     /// Its id is taken by a robot loaded earlier.
-    #[error("{file}: a robot with id '{id}' is already loaded")]
+    #[error(
+        "{file}: a robot with id '{id}' is already loaded (a built-in or an earlier file), and a directory robot does not replace one; give the file another name (a .urdf robot's id is its file name) or another id"
+    )]
     Duplicate {
         /// The file.
         file: String,

@@ -601,3 +601,40 @@ fn websocket_resumes_after_last_event_id_and_ends_at_rest() {
         assert_eq!(end["setpoint"]["accelerations"], json!(vec![0.0; 7]));
     });
 }
+
+/// A gateway still acknowledging after `end` gets the close handshake, not a reset: the
+/// server keeps reading (and dropping) its messages until it answers the close.
+#[test]
+fn websocket_closes_cleanly_while_the_gateway_still_acks() {
+    let server = Server::start(stream_config());
+    let (id, _) = stored_plan(&server, &kuka(1.0));
+    let url = format!("ws://{}/v1/plans/{id}/ws?pace=asap", server.addr);
+    with_socket(&url, |mut ws, _header| async move {
+        let end = loop {
+            let e = next_json(&mut ws, Duration::from_secs(10))
+                .await
+                .expect("events until end");
+            if e["type"] == "end" {
+                break e;
+            }
+        };
+        let seq = end["seq"].as_u64().expect("seq");
+        // Acks in flight as the server closes.
+        for s in seq.saturating_sub(20)..=seq {
+            let ack = json!({"type": "ack", "seq": s}).to_string();
+            ws.send(Message::Text(ack.into()))
+                .await
+                .expect("ack before close");
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+        let mut closed = false;
+        while let Some(m) = ws.next().await {
+            match m {
+                Ok(Message::Close(_)) => closed = true,
+                Ok(_) => {}
+                Err(e) => panic!("the connection broke instead of closing: {e}"),
+            }
+        }
+        assert!(closed, "no close frame");
+    });
+}

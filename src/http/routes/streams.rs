@@ -28,6 +28,7 @@ use serde::Deserialize;
 use std::sync::Arc;
 use tokio::sync::mpsc;
 use tokio_stream::wrappers::ReceiverStream;
+use tokio_util::task::AbortOnDropHandle;
 
 /// Stream a stored plan (SSE or NDJSON).
 ///
@@ -184,27 +185,31 @@ pub async fn stream_plan_ws(
     Ok(upgrade.on_upgrade(move |socket| async move {
         let (sink, mut incoming) = socket.split();
         let (controls_tx, controls) = mpsc::channel(64);
-        let reader = tokio::spawn(async move {
+        // Reads the gateway's messages until it closes; once the stream has ended, what
+        // it still sends (acks in flight) is read and dropped, so that it sees our close
+        // frame answered rather than a reset.
+        let reader = AbortOnDropHandle::new(tokio::spawn(async move {
             while let Some(Ok(message)) = incoming.next().await {
                 let control = match message {
                     Message::Text(text) => parse_control(&text),
                     Message::Close(_) => break,
                     _ => continue,
                 };
-                if controls_tx.send(control).await.is_err() {
-                    break;
-                }
+                let _ = controls_tx.send(control).await;
             }
-        });
+        }));
         let io = Io {
             sink: Sink::Socket(sink),
             controls: Some(controls),
             shutdown,
         };
         stream.run(io).await;
-        reader.abort();
+        let _ = tokio::time::timeout(WS_CLOSE_GRACE, reader).await;
     }))
 }
+
+/// How long a WebSocket stays open after its last event for the gateway's close reply.
+const WS_CLOSE_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
 
 /// A gateway's message, as documented on the WebSocket route.
 #[derive(Deserialize)]
