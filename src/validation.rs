@@ -166,6 +166,67 @@ pub enum Bound {
     Count(Count),
 }
 
+/// A serde shape error in the words of JSON rather than of Rust: `invalid type: string
+/// "x", expected f64` becomes `must be a number, got the string "x"`, `missing field`
+/// becomes `is required`, and an array of the wrong length says how many items it
+/// needs. Every fixed-length array of the request types holds numbers. Messages that
+/// are not shape errors pass through unchanged.
+pub(crate) fn in_json_words(message: &str) -> String {
+    if message.starts_with("missing field `") {
+        return "is required".to_owned();
+    }
+    if let Some(rest) = message.strip_prefix("invalid type: ")
+        && let Some((got, want)) = rest.split_once(", expected ")
+    {
+        return format!("must be {}, got {}", wanted(want), given(got));
+    }
+    if let Some(rest) = message.strip_prefix("invalid length ")
+        && let Some((got, want)) = rest.split_once(", expected ")
+    {
+        return format!("must be {}, got {got} items", wanted(want));
+    }
+    message.to_owned()
+}
+
+/// What serde expected, as a JSON type.
+fn wanted(want: &str) -> String {
+    let n = want
+        .strip_prefix("an array of length ")
+        .or_else(|| want.strip_prefix("a tuple of size "));
+    if let Some(n) = n {
+        return format!("an array of {n} numbers");
+    }
+    match want {
+        "f64" | "f32" => "a number".into(),
+        "u8" | "u16" | "u32" | "u64" | "usize" => "a whole number >= 0".into(),
+        "i8" | "i16" | "i32" | "i64" | "isize" => "a whole number".into(),
+        "a sequence" => "an array".into(),
+        "a boolean" | "a string" => want.into(),
+        w if w.starts_with("struct ") || w == "a map" || w.contains("enum") => "an object".into(),
+        w => w.into(),
+    }
+}
+
+/// What serde found, as a JSON value.
+fn given(got: &str) -> String {
+    if let Some(s) = got.strip_prefix("string ") {
+        return format!("the string {s}");
+    }
+    for number in ["integer `", "floating point `"] {
+        if let Some(n) = got.strip_prefix(number) {
+            return format!("the number {}", n.trim_end_matches('`'));
+        }
+    }
+    match got {
+        "sequence" => "an array".into(),
+        "map" => "an object".into(),
+        "unit value" | "null" => "null".into(),
+        g => g
+            .strip_prefix("boolean `")
+            .map_or_else(|| g.to_owned(), |b| b.trim_end_matches('`').to_owned()),
+    }
+}
+
 /// serde_path_to_error's path (`solver.c1`, `path.center[2]`) as a JSON pointer.
 pub(crate) fn json_pointer(path: &serde_path_to_error::Path) -> String {
     use serde_path_to_error::Segment;
@@ -287,6 +348,36 @@ impl Problems {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn shape_errors_read_in_json_words() {
+        use super::in_json_words as w;
+        assert_eq!(
+            w("invalid type: string \"x\", expected f64"),
+            "must be a number, got the string \"x\""
+        );
+        assert_eq!(
+            w("invalid type: null, expected an array of length 3"),
+            "must be an array of 3 numbers, got null"
+        );
+        assert_eq!(
+            w("invalid length 2, expected an array of length 3"),
+            "must be an array of 3 numbers, got 2 items"
+        );
+        assert_eq!(
+            w("invalid type: floating point `1.5`, expected u64"),
+            "must be a whole number >= 0, got the number 1.5"
+        );
+        assert_eq!(
+            w("invalid type: map, expected a sequence"),
+            "must be an array, got an object"
+        );
+        assert_eq!(w("missing field `path`"), "is required");
+        assert_eq!(
+            w("unknown field `x`, expected `a`"),
+            "unknown field `x`, expected `a`"
+        );
+    }
+
     use super::*;
 
     #[test]

@@ -14,7 +14,7 @@ use super::pso::{PsoParams, PsoRequest};
 use super::qpso::{QpsoParams, QpsoRequest};
 use crate::names::{field_names, variant_name};
 use crate::validation::{
-    Count, Documented, Limits, Problems, Range, ValidationError, json_pointer,
+    Count, Documented, Limits, Problems, Range, ValidationError, in_json_words, json_pointer,
 };
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Deserializer, Serialize};
@@ -161,8 +161,12 @@ impl MethodRequest {
     /// pointer (relative to the solver object) of the first badly typed one.
     fn parse(algorithm: Algorithm, params: Value) -> Result<Self, ValidationError> {
         fn typed<T: DeserializeOwned>(v: Value) -> Result<T, ValidationError> {
-            serde_path_to_error::deserialize(v)
-                .map_err(|e| ValidationError::one(json_pointer(e.path()), e.inner().to_string()))
+            serde_path_to_error::deserialize(v).map_err(|e| {
+                ValidationError::one(
+                    json_pointer(e.path()),
+                    in_json_words(&e.inner().to_string()),
+                )
+            })
         }
         Ok(match algorithm {
             Algorithm::Bas => MethodRequest::Bas(typed(params)?),
@@ -211,7 +215,7 @@ impl SolverRequest {
         let Some(object) = value.as_object() else {
             return Err(ValidationError::one(
                 "",
-                format!("invalid type: {}, expected an object", json_kind(value)),
+                format!("must be an object, got {}", json_kind(value)),
             ));
         };
         let mut p = Problems::default();
@@ -258,7 +262,10 @@ impl SolverRequest {
         }
         let common = serde_path_to_error::deserialize::<_, SolverCommon>(Value::Object(common))
             .map_err(|e| {
-                p.push(json_pointer(e.path()), e.inner().to_string());
+                p.push(
+                    json_pointer(e.path()),
+                    in_json_words(&e.inner().to_string()),
+                );
             })
             .ok();
         let method = MethodRequest::parse(algorithm, Value::Object(params))
@@ -337,11 +344,11 @@ impl<'de> Deserialize<'de> for SolverRequest {
 fn json_kind(v: &Value) -> String {
     match v {
         Value::Null => "null".into(),
-        Value::Bool(b) => format!("boolean `{b}`"),
-        Value::Number(n) => format!("number {n}"),
-        Value::String(s) => format!("string {s:?}"),
-        Value::Array(_) => "sequence".into(),
-        Value::Object(_) => "map".into(),
+        Value::Bool(b) => b.to_string(),
+        Value::Number(n) => format!("the number {n}"),
+        Value::String(s) => format!("the string {s:?}"),
+        Value::Array(_) => "an array".into(),
+        Value::Object(_) => "an object".into(),
     }
 }
 

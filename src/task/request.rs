@@ -6,7 +6,7 @@
 use crate::json::JsonError;
 use crate::robot::{RobotDescription, UrdfRobot};
 use crate::solve::SolverRequest;
-use crate::validation::{ValidationError, json_pointer};
+use crate::validation::{ValidationError, in_json_words, json_pointer};
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::fmt;
@@ -274,7 +274,7 @@ fn typed<T: serde::de::DeserializeOwned>(
             pointer.push('/');
             pointer.push_str(field);
         }
-        ValidationError::one(pointer, message)
+        ValidationError::one(pointer, in_json_words(&message))
     })
 }
 

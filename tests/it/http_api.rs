@@ -280,13 +280,13 @@ fn every_error_class_is_a_problem() {
         &server,
         &with("/duration", json!("long")),
         "/duration",
-        "invalid type",
+        "must be a number, got the string \"long\"",
     );
     invalid(
         &server,
         &with("/path/center/1", json!(null)),
         "/path/center/1",
-        "invalid type",
+        "must be a number, got null",
     );
     invalid(
         &server,
@@ -333,7 +333,7 @@ fn every_error_class_is_a_problem() {
     );
     let mut missing = base.clone();
     missing.as_object_mut().expect("obj").remove("path");
-    invalid(&server, &missing, "/path", "missing field");
+    invalid(&server, &missing, "/path", "is required");
     // Every problem of a request at once.
     let mut many = with("/solver/c1", json!(-1));
     many["duration"] = json!(0);

@@ -318,7 +318,7 @@ fn bad_input_names_the_field_and_the_limit() {
     assert_names(
         set("/path/center/1", json!("x")),
         "/path/center/1",
-        "invalid type",
+        "must be a number, got the string \"x\"",
     );
     assert_names(
         set("/path/type", json!("spiral")),

@@ -223,7 +223,7 @@ fn every_urdf_problem_is_a_422_naming_it() {
             "'fore' is not an ancestor of the tip link 'upper'",
         ),
         (with(good.clone(), json!({"tip_link": "carriage", "base_link": "carriage"})), "/robot/tip_link", "no moving joint"),
-        (with(good.clone(), json!({"tip_offset": [0.0, "x", 0.0]})), "/robot/tip_offset/1", "invalid type"),
+        (with(good.clone(), json!({"tip_offset": [0.0, "x", 0.0]})), "/robot/tip_offset/1", "must be a number"),
         (with(good.clone(), json!({"tip_offset": [0.0, 1e3, 0.0]})), "/robot/tip_offset/1", "within [-100, 100]"),
         (with(good.clone(), json!({"tip": "tool"})), "/robot/tip", "unknown field `tip`"),
         (
