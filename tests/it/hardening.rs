@@ -412,3 +412,28 @@ fn small_faults_answer_as_documented() {
         .expect("GET");
     problem(resp, StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE);
 }
+
+/// Item 9: a request whose client goes away before the answer is still counted, with
+/// status 499 (nginx's "client closed request").
+#[test]
+fn requests_dropped_by_the_client_are_counted() {
+    let server = Server::start(config());
+    let body = crate::support::server::long_request().to_string();
+    let mut tcp = TcpStream::connect(server.addr).expect("connect");
+    write!(
+        tcp,
+        "POST /v1/plans HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+        body.len()
+    )
+    .expect("send");
+    server.wait_until("the solve started", |s| {
+        s.metric("basplan_solves_running") == 1.0
+    });
+    drop(tcp);
+    server.wait_until("the dropped request counted", |s| {
+        s.metric_with(
+            "basplan_http_requests_total",
+            "method=\"POST\",route=\"/v1/plans\",status=\"499\"",
+        ) == 1.0
+    });
+}
