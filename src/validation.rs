@@ -155,15 +155,26 @@ impl Documented {
             bound: Bound::Count(range),
         }
     }
+
+    /// An array property of exactly `n` items (a fixed-length array in the types).
+    pub const fn length(schema: &'static str, property: &'static str, n: usize) -> Self {
+        Self {
+            schema,
+            property,
+            bound: Bound::Length(n),
+        }
+    }
 }
 
-/// A range of numbers or of whole numbers.
+/// A range of numbers or of whole numbers, or an array's exact length.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Bound {
     /// A number range.
     Number(Range),
     /// A whole-number range.
     Count(Count),
+    /// Exactly this many items.
+    Length(usize),
 }
 
 /// A serde shape error in the words of JSON rather than of Rust: `invalid type: string

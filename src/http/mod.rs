@@ -215,6 +215,7 @@ fn routes(
 pub fn openapi() -> utoipa::openapi::OpenApi {
     let (_, mut doc) = routes(|v1| v1).split_for_parts();
     schema::apply_bounds(&mut doc, &openapi::bounds());
+    schema::tag_unions(&mut doc);
     doc
 }
 

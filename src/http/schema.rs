@@ -152,8 +152,19 @@ fn is_solver_part(schema: &str) -> bool {
 }
 
 /// Applies `d` to its property of `object` (to the items of an array property when the
-/// property ends in `[]`); false when there is no such number property.
+/// property ends in `[]`, to the array itself for a length); false when there is no such
+/// property.
 fn apply(object: &mut Object, d: &Documented) -> bool {
+    if let Bound::Length(n) = d.bound {
+        return match object.properties.get_mut(d.property) {
+            Some(RefOr::T(Schema::Array(a))) => {
+                a.min_items = Some(n);
+                a.max_items = Some(n);
+                true
+            }
+            _ => false,
+        };
+    }
     let (property, items) = match d.property.strip_suffix("[]") {
         Some(p) => (p, true),
         None => (d.property, false),
@@ -195,5 +206,79 @@ fn bound(o: &mut Object, b: Bound) {
             o.minimum = Some(Number::UInt(c.lo as usize));
             o.maximum = Some(Number::UInt(c.hi as usize));
         }
+        // Lengths are set on the array itself, in `apply`.
+        Bound::Length(_) => {}
     }
+}
+
+/// serde's internally tagged enums derive as a `oneOf` of `allOf: [{$ref: X}, {tag:
+/// enum [name]}]`. With `X` closed (`additionalProperties: false`, from
+/// `deny_unknown_fields`) no value can match such a branch: the tag is an unknown member
+/// of `X`. So the tag goes into each variant's own schema (a required one-value enum),
+/// and the union becomes a plain `oneOf` of references with a `discriminator`, which JSON
+/// Schema validators and client generators both read.
+pub fn tag_unions(doc: &mut OpenApi) {
+    let Some(components) = doc.components.as_mut() else {
+        return;
+    };
+    let Ok(serde_json::Value::Object(mut schemas)) = serde_json::to_value(&components.schemas)
+    else {
+        return;
+    };
+    let names: Vec<String> = schemas.keys().cloned().collect();
+    for name in names {
+        let Some(branches) = schemas[&name]["oneOf"].as_array().and_then(|b| tagged(b)) else {
+            continue;
+        };
+        let mut mapping = serde_json::Map::new();
+        let mut refs = Vec::new();
+        for (tag, value, reference) in &branches {
+            let target = reference.trim_start_matches("#/components/schemas/");
+            if let Some(variant) = schemas.get_mut(target).and_then(|v| v.as_object_mut()) {
+                let properties = variant
+                    .entry("properties")
+                    .or_insert_with(|| serde_json::json!({}));
+                properties[tag.as_str()] = serde_json::json!({ "type": "string", "enum": [value] });
+                let required = variant
+                    .entry("required")
+                    .or_insert_with(|| serde_json::json!([]));
+                if let Some(list) = required.as_array_mut() {
+                    list.insert(0, serde_json::json!(tag));
+                }
+            }
+            mapping.insert(value.clone(), serde_json::json!(reference));
+            refs.push(serde_json::json!({ "$ref": reference }));
+        }
+        let union = &mut schemas[&name];
+        union["oneOf"] = serde_json::Value::Array(refs);
+        union["discriminator"] = serde_json::json!({
+            "propertyName": branches[0].0,
+            "mapping": mapping,
+        });
+    }
+    if let Ok(typed) = serde_json::from_value(serde_json::Value::Object(schemas)) {
+        components.schemas = typed;
+    }
+}
+
+/// (tag, value, reference) of every branch, if each is `allOf: [{$ref}, {tag: [value]}]`
+/// with one tag name throughout.
+fn tagged(branches: &[serde_json::Value]) -> Option<Vec<(String, String, String)>> {
+    let out: Vec<(String, String, String)> = branches
+        .iter()
+        .map(|b| {
+            let parts = b["allOf"].as_array().filter(|p| p.len() == 2)?;
+            let reference = parts[0]["$ref"].as_str()?.to_owned();
+            let properties = parts[1]["properties"]
+                .as_object()
+                .filter(|p| p.len() == 1)?;
+            let (tag, schema) = properties.iter().next()?;
+            let value = schema["enum"].as_array().filter(|e| e.len() == 1)?[0]
+                .as_str()?
+                .to_owned();
+            Some((tag.clone(), value, reference))
+        })
+        .collect::<Option<_>>()?;
+    let first = &out.first()?.0;
+    out.iter().all(|(t, _, _)| t == first).then_some(out)
 }

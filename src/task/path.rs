@@ -248,6 +248,12 @@ pub(crate) fn documented() -> Vec<Documented> {
                 .iter()
                 .map(|p| Documented::number(schema, p, COORDINATE)),
         );
+        // Each is a point or direction in space: exactly three coordinates.
+        out.extend(
+            properties
+                .iter()
+                .map(|p| Documented::length(schema, p.trim_end_matches("[]"), 3)),
+        );
     }
     out
 }

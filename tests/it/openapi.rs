@@ -247,3 +247,122 @@ fn docs_and_document_are_served_without_the_internet() {
     }
     assert!(get("/docs/init.js").contains("/openapi.json"));
 }
+
+/// The served schema, read by a JSON Schema 2020-12 validator, accepts every shipped
+/// example and a corpus of valid variants, and refuses a corpus of invalid requests that
+/// the server refuses too.
+#[test]
+fn the_served_schema_accepts_valid_requests_and_refuses_invalid_ones() {
+    let server = Server::start(config());
+    let doc = crate::support::api::get_json(&server, "/openapi.json");
+    let schema = serde_json::json!({
+        "$ref": "#/components/schemas/PlanRequest",
+        "components": doc["components"],
+    });
+    let validator = jsonschema::validator_for(&schema).expect("a valid JSON Schema");
+    let problems = |v: &Value| -> Vec<String> {
+        validator
+            .iter_errors(v)
+            .map(|e| format!("{}: {e}", e.instance_path()))
+            .collect()
+    };
+    let examples = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/examples"))
+        .expect("examples")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"));
+    let mut valid: Vec<(String, Value)> = examples
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).expect("read");
+            (
+                p.display().to_string(),
+                serde_json::from_str(&text).expect("JSON"),
+            )
+        })
+        .collect();
+    assert!(valid.len() >= 7);
+    let with = |pointer: &str, value: Value| {
+        let mut req = paper_case2();
+        *req.pointer_mut(pointer).expect("member") = value;
+        req
+    };
+    valid.push((
+        "line".into(),
+        with(
+            "/path",
+            serde_json::json!({"type": "line", "from": [0.4, 0.3, 1.0], "to": [0.35, 0.3, 1.0]}),
+        ),
+    ));
+    valid.push((
+        "dls".into(),
+        with(
+            "/solver",
+            serde_json::json!({"algorithm": "dls", "damping": 0.01}),
+        ),
+    ));
+    valid.push((
+        "rest to rest".into(),
+        with(
+            "/timing",
+            serde_json::json!({"law": "rest_to_rest", "ramp": 2.0}),
+        ),
+    ));
+    for (name, req) in &valid {
+        assert_eq!(problems(req), Vec::<String>::new(), "{name} must validate");
+        let resp = crate::support::api::post(&server, req);
+        assert_eq!(resp.status(), reqwest::StatusCode::CREATED, "{name}");
+    }
+    let mut no_path = paper_case2();
+    no_path.as_object_mut().expect("object").remove("path");
+    let mut untyped_path = paper_case2();
+    untyped_path["path"]
+        .as_object_mut()
+        .expect("path")
+        .remove("type");
+    let invalid = [
+        ("no path", no_path),
+        ("path without type", untyped_path),
+        (
+            "unknown path type",
+            with("/path/type", serde_json::json!("spiral")),
+        ),
+        (
+            "string duration",
+            with("/duration", serde_json::json!("long")),
+        ),
+        (
+            "unknown member",
+            with(
+                "/solver",
+                serde_json::json!({"algorithm": "bas", "bogus": 1}),
+            ),
+        ),
+        (
+            "two coordinates",
+            with("/path/center", serde_json::json!([0.3, 0.3])),
+        ),
+        (
+            "a parameter of another algorithm",
+            with(
+                "/solver",
+                serde_json::json!({"algorithm": "dls", "c1": 1.0}),
+            ),
+        ),
+        (
+            "unknown time law",
+            with("/timing", serde_json::json!({"law": "warp"})),
+        ),
+        (
+            "negative duration",
+            with("/duration", serde_json::json!(-1.0)),
+        ),
+    ];
+    for (name, req) in &invalid {
+        assert!(!problems(req).is_empty(), "{name} must not validate");
+        let resp = crate::support::api::post(&server, req);
+        assert_eq!(
+            resp.status(),
+            reqwest::StatusCode::UNPROCESSABLE_ENTITY,
+            "{name}"
+        );
+    }
+}
