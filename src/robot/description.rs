@@ -65,7 +65,7 @@ pub enum DhConvention {
     Modified,
 }
 
-/// One DH row; see [`DhConvention`] for the order of its factors.
+/// One DH row; `convention` (standard or modified) says the order of its factors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]

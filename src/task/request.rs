@@ -134,7 +134,8 @@ fn robot_object(value: serde_json::Value) -> serde_json::Result<RobotRef> {
     })
 }
 
-/// A path as requested; see [`super::Path`] for the meaning of each kind.
+/// A path as requested, by `type`: a circle (eq. 14), a line, a timed polyline, or one
+/// target per sample.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]

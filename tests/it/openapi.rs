@@ -366,3 +366,12 @@ fn the_served_schema_accepts_valid_requests_and_refuses_invalid_ones() {
         );
     }
 }
+
+/// Descriptions come from doc comments; a Rust doc link (`[`Type`]`) means nothing to a
+/// reader of the schema or to a generated client.
+#[test]
+fn no_rust_doc_links_leak_into_the_document() {
+    let text = basplan::http::openapi_json();
+    let leaks: Vec<&str> = text.lines().filter(|l| l.contains("[`")).collect();
+    assert!(leaks.is_empty(), "{leaks:#?}");
+}
