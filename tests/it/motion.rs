@@ -8,7 +8,7 @@ use crate::support::motion_oracle::{MotionChecked, assert_motion};
 use crate::support::oracle::{self, Arm};
 use crate::support::requests::{BUILT_IN_IDS, data, example, library, small_circle};
 use crate::support::server::{Server, config};
-use crate::support::stream_client::request;
+use crate::support::stream_client::{request, store};
 use basplan::RobotLibrary;
 use serde_json::{Value, json};
 
@@ -59,17 +59,7 @@ const EVERY_MS: &str = "pace=asap&interval=0.001&batch=500";
 /// Plans `req` (POST /v1/plans) and streams the stored plan at 1 ms; returns the plan
 /// and the setpoints.
 fn stored(server: &Server, req: &Value) -> (Value, Vec<Value>) {
-    let resp = request(
-        server.addr,
-        "POST",
-        "/v1/plans",
-        &[],
-        Some(&req.to_string()),
-    );
-    let status = resp.status;
-    let text = resp.text();
-    assert_eq!(status, 201, "{text}");
-    let plan: Value = serde_json::from_str(&text).expect("plan");
+    let plan = store(server.addr, req);
     let id = plan["id"].as_str().expect("id");
     let path = format!("/v1/plans/{id}/stream?{EVERY_MS}");
     let (_, setpoints) = ndjson_setpoints(server, "GET", &path, None);

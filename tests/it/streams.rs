@@ -6,7 +6,7 @@
 use crate::support::motion_oracle::assert_motion;
 use crate::support::oracle;
 use crate::support::server::{Server, config, paper_case2};
-use crate::support::stream_client::{StreamResponse, request};
+use crate::support::stream_client::{StreamResponse, request, store};
 use basplan::http::{Config, StreamConfig};
 use futures_util::{SinkExt as _, StreamExt as _};
 use serde_json::{Value, json};
@@ -33,15 +33,7 @@ fn kuka(duration: f64) -> Value {
 
 /// Plans `req` and returns (id, plan JSON).
 fn stored_plan(server: &Server, req: &Value) -> (String, Value) {
-    let resp = request(
-        server.addr,
-        "POST",
-        "/v1/plans",
-        &[],
-        Some(&req.to_string()),
-    );
-    assert_eq!(resp.status, 201);
-    let plan: Value = serde_json::from_str(&resp.text()).expect("plan JSON");
+    let plan = store(server.addr, req);
     (plan["id"].as_str().expect("id").to_owned(), plan)
 }
 

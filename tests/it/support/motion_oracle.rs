@@ -10,7 +10,7 @@
 //! weighted mean of its k-th derivative, so a motion within its limits passes whatever
 //! the interval, and one that steps in velocity or acceleration fails at 1 ms.
 
-use super::oracle::{Arm, target, velocity_limit};
+use super::oracle::{Arm, floats, target, velocity_limit};
 use serde_json::Value;
 
 /// What the checker measured of a stream.
@@ -63,14 +63,6 @@ fn divided(a: Diff, b: Diff, span: f64) -> Diff {
     let error = (a.error + b.error + f64::EPSILON * (a.value.abs() + b.value.abs())) / span
         + f64::EPSILON * value.abs();
     Diff { value, error }
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("a number, never null"))
-        .collect()
 }
 
 /// Checks the setpoints of one whole stream (from seq 0 to the final one) of a plan of

@@ -474,12 +474,7 @@ pub fn target(request: &Value, k: usize, t: f64) -> Vector3<f64> {
     let ts = request["sample_interval"].as_f64().expect("Ts");
     let path = &request["path"];
     if path["type"] == "samples" {
-        let points: Vec<Vector3<f64>> = path["points"]
-            .as_array()
-            .expect("points")
-            .iter()
-            .map(|p| Vector3::from(point(p)))
-            .collect();
+        let points = points(path);
         let u = tau / ts;
         if (u - k as f64).abs() < 1e-9 {
             return points[k.min(points.len() - 1)];
@@ -492,6 +487,16 @@ pub fn target(request: &Value, k: usize, t: f64) -> Vector3<f64> {
         };
     }
     geometric(request, tau)
+}
+
+/// A path's `points`.
+fn points(path: &Value) -> Vec<Vector3<f64>> {
+    path["points"]
+        .as_array()
+        .expect("points")
+        .iter()
+        .map(|p| Vector3::from(point(p)))
+        .collect()
 }
 
 /// The path's point at path time `tau`.
@@ -512,18 +517,8 @@ fn geometric(request: &Value, t: f64) -> Vector3<f64> {
         }
         "line" => v("from") + (v("to") - v("from")) * (t / duration).min(1.0),
         "polyline" => {
-            let points: Vec<Vector3<f64>> = path["points"]
-                .as_array()
-                .expect("points")
-                .iter()
-                .map(|p| Vector3::from(point(p)))
-                .collect();
-            let times: Vec<f64> = path["times"]
-                .as_array()
-                .expect("times")
-                .iter()
-                .map(|x| x.as_f64().expect("time"))
-                .collect();
+            let points = points(path);
+            let times = floats(&path["times"]);
             if t <= times[0] {
                 return points[0];
             }
@@ -561,7 +556,8 @@ pub struct Checked {
     pub steady_max_error: f64,
 }
 
-fn floats(v: &Value) -> Vec<f64> {
+/// A JSON array of numbers; a `null` (a NaN on the wire) fails the test.
+pub fn floats(v: &Value) -> Vec<f64> {
     v.as_array()
         .expect("array")
         .iter()

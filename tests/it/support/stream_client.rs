@@ -30,6 +30,15 @@ pub fn request(
     request_on(tcp, addr, method, path, headers, body)
 }
 
+/// `POST /v1/plans` of `req`; the stored plan's JSON (the answer must be 201).
+pub fn store(addr: SocketAddr, req: &serde_json::Value) -> serde_json::Value {
+    let resp = request(addr, "POST", "/v1/plans", &[], Some(&req.to_string()));
+    let status = resp.status;
+    let text = resp.text();
+    assert_eq!(status, 201, "{text}");
+    serde_json::from_str(&text).expect("plan JSON")
+}
+
 /// [`request`] on a socket the caller connected (with its own buffer sizes).
 pub fn request_on(
     mut tcp: TcpStream,
