@@ -63,7 +63,7 @@ function showProblem(problem) {
 // ---- the request editor -------------------------------------------------------------
 
 async function loadPresets() {
-  for (const name of ["case1", "case2"]) {
+  for (const name of ["case1", "case2", "scara"]) {
     const resp = await fetch(`/dashboard/examples/${name}.json`);
     state.presets[name] = await resp.text();
   }
@@ -106,7 +106,7 @@ async function refreshPlans() {
   for (const p of list) {
     const tr = body.insertRow();
     tr.dataset.id = p.id;
-    for (const v of [p.id.slice(0, 12) + "…", p.robot, p.algorithm, p.samples, p.max_error.toExponential(3)]) {
+    for (const v of [p.id.slice(0, 8) + "…", p.robot, p.algorithm, p.samples, p.max_error.toExponential(3)]) {
       tr.insertCell().textContent = v;
     }
     const open = document.createElement("button");
@@ -221,26 +221,78 @@ function jointSeries(names, units) {
   };
 }
 
-// One joint's velocity or acceleration over the samples, with its ±limit: the velocity
-// limit in force at each sample, or the acceleration limit the executable motion keeps.
-function renderJointRate(plan) {
+// A symmetric range that shows the data: out to the limit when the data reaches a fifth
+// of it, else the data's own span, with the limit off scale (its legend says so).
+function symmetric(values, limits) {
+  const m = values.reduce((a, v) => Math.max(a, Math.abs(v)), 0);
+  const l = limits.reduce((a, v) => Math.max(a, Math.abs(v)), 0);
+  const r = m >= 0.2 * l ? 1.1 * l : 1.25 * m || l || 1;
+  return { scales: { y: { range: () => [-r, r] } }, offScale: r < l, limit: l };
+}
+
+// A range that holds the data and both position limits (the point is where the joint is
+// in its range); a continuous joint has none and is scaled to its data.
+function withLimits(values, lo, hi) {
+  if (lo == null || hi == null) return null;
+  const a = Math.min(lo, ...values), b = Math.max(hi, ...values), pad = 0.05 * (b - a || 1);
+  return { y: { range: () => [a - pad, b + pad] } };
+}
+
+// The joint nearest its velocity limit over the plan.
+function busiestJoint(plan) {
+  let best = 0, ratio = -1;
+  for (const s of plan.samples) {
+    s.velocities.forEach((v, i) => {
+      const r = Math.abs(v) / s.velocity_limit[i];
+      if (r > ratio) [best, ratio] = [i, r];
+    });
+  }
+  return best;
+}
+
+// One joint over the samples: its position between its limits, its velocity with the
+// limit in force at each sample, its acceleration with the executable motion's limit.
+function renderJoint(plan) {
   const i = Number($("velocity-joint").value || 0);
   const unit = jointSeries(plan.joint_names, plan.joint_units).units[i];
+  const name = plan.joint_names[i];
   const t = plan.samples.map((s) => s.t);
-  const limits = (id, values, lim, what, per) => chart(id, [
-    { label: `${plan.joint_names[i]} ${what}`, stroke: COLORS[0] },
-    { label: "+limit", stroke: "#d1242f", dash: [6, 4] },
-    { label: "−limit", stroke: "#d1242f", dash: [6, 4] },
-  ], [t, values, lim, lim.map((x) => -x)], null, `${unit}/${per}`);
-  limits("chart-velocity", plan.samples.map((s) => s.velocities[i]),
+  $("position-unit").textContent = unit;
+  $("velocity-unit").textContent = `${unit}/s`;
+  $("acceleration-unit").textContent = `${unit}/s²`;
+  const q = plan.samples.map((s) => s.joints[i]);
+  const lo = plan.motion.min_positions[i], hi = plan.motion.max_positions[i];
+  const bounds = lo == null ? [] : [
+    { label: `lower limit ${format(lo)}`, stroke: "#d1242f", dash: [6, 4] },
+    { label: `upper limit ${format(hi)}`, stroke: "#d1242f", dash: [6, 4] }];
+  chart("chart-position", [{ label: `${name} position`, stroke: COLORS[0] }].concat(bounds),
+    [t, q].concat(lo == null ? [] : [t.map(() => lo), t.map(() => hi)]), withLimits(q, lo, hi), unit);
+  const rate = (id, values, lim, what, per) => {
+    const view = symmetric(values, lim);
+    const off = view.offScale ? ` (${format(view.limit)}, off scale)` : "";
+    chart(id, [
+      { label: `${name} ${what}`, stroke: COLORS[0] },
+      { label: `+limit${off}`, stroke: "#d1242f", dash: [6, 4] },
+      { label: "−limit", stroke: "#d1242f", dash: [6, 4] },
+    ], [t, values, lim, lim.map((x) => -x)], view.scales, `${unit}/${per}`);
+  };
+  rate("chart-velocity", plan.samples.map((s) => s.velocities[i]),
     plan.samples.map((s) => s.velocity_limit[i]), "velocity", "s");
   const a = plan.motion.max_accelerations[i];
-  limits("chart-acceleration", plan.samples.map((s) => s.accelerations[i]),
+  rate("chart-acceleration", plan.samples.map((s) => s.accelerations[i]),
     plan.samples.map(() => a), "acceleration", "s²");
 }
 
+/** The units of a set of joints for a caption: `rad`, or `rad, m` for a mixed robot. */
+function unitCaption(units) {
+  return [...new Set(units && units.length ? units : ["rad"])].join(", ");
+}
+
 function render(plan) {
+  const switched = !state.plan || state.plan.id !== plan.id;
   state.plan = plan;
+  // The live panel belongs to the plan it streams: another plan clears it.
+  if (state.live && state.live.planId !== plan.id) resetLive();
   $("plan-id").textContent = plan.id || "(not stored)";
   $("plan-id").dataset.id = plan.id || "";
   renderSummary(plan);
@@ -249,23 +301,31 @@ function render(plan) {
   const t = plan.samples.map((s) => s.t);
   // A log scale has no zero: an exact hit is drawn as a gap.
   const err = plan.samples.map((s) => (s.error > 0 ? s.error : null));
+  const band = plan.samples.map(() => plan.summary.error_band);
   const exp = (u, vals) => vals.map((v) => (v == null ? "" : v.toExponential(0)));
-  chart("chart-error", [{ label: "error", stroke: COLORS[1] }], [t, err], { y: { distr: 3 } }, "m", exp);
+  chart("chart-error", [{ label: "error", stroke: COLORS[1] },
+    { label: `band ${format(plan.summary.error_band)}`, stroke: "#1a7f37", dash: [6, 4] }],
+  [t, err, band], { y: { distr: 3 } }, "m", exp);
   const joints = jointSeries(plan.joint_names, plan.joint_units);
+  $("joints-unit").textContent = unitCaption(plan.joint_units);
   chart("chart-joints", joints.series,
     [t].concat(plan.joint_names.map((_, i) => plan.samples.map((s) => s.joints[i]))), null, joints.axis);
   const sel = $("velocity-joint");
-  sel.replaceChildren(...plan.joint_names.map((n, i) => new Option(n, String(i))));
-  renderJointRate(plan);
+  if (switched || sel.options.length !== plan.joint_names.length) {
+    sel.replaceChildren(...plan.joint_names.map((n, i) => new Option(n, String(i))));
+    sel.value = String(busiestJoint(plan));
+  }
+  renderJoint(plan);
   $("stream-stored").disabled = !plan.id;
 }
 
 // ---- live streams -------------------------------------------------------------------
 
-function liveChart(names, units) {
-  state.live.t = [];
-  state.live.q = names.map(() => []);
+function liveChart(live, names, units) {
+  live.t = [];
+  live.q = names.map(() => []);
   const joints = jointSeries(names, units);
+  $("live-unit").textContent = unitCaption(units);
   chart("chart-live", joints.series, [[]].concat(names.map(() => [])), null, joints.axis);
 }
 
@@ -273,14 +333,14 @@ function setLive(field, value) {
   $(field).textContent = value;
 }
 
-function onEvent(ev) {
-  const live = state.live;
+function onEvent(live, ev) {
+  if (live.reset) return;
   const now = performance.now();
   if (ev.type === "header") {
     live.start = now; live.lead = ev.lead; live.total = ev.setpoints;
-    live.count = 0; live.late = 0;
+    live.count = 0; live.late = 0; live.planId = ev.plan_id;
     setLive("live-state", "streaming");
-    liveChart(ev.joint_names, ev.units && ev.units.per_joint);
+    liveChart(live, ev.joint_names, ev.units && ev.units.per_joint);
     return;
   }
   const batch = ev.type === "setpoints" ? ev.setpoints : ev.type === "end" ? [ev.setpoint] : [];
@@ -316,15 +376,40 @@ function paintLive() {
   if (!live.done) requestAnimationFrame(paintLive);
 }
 
+const LIVE_IDLE = [["live-state", "idle"], ["live-count", "0"], ["live-seq", "–"],
+  ["live-lead-now", "–"], ["live-late", "0"], ["live-abort", "–"]];
+
+/** Stops the stream in progress, if any, and empties the live panel. */
+function resetLive() {
+  const live = state.live;
+  if (live && !live.done) {
+    live.reset = true;
+    live.controller.abort();
+  }
+  state.live = null;
+  for (const [f, v] of LIVE_IDLE) setLive(f, v);
+  if (state.charts["chart-live"]) {
+    state.charts["chart-live"].destroy();
+    delete state.charts["chart-live"];
+  }
+  $("live-unit").textContent = "rad";
+  $("stream-stop").disabled = true;
+}
+
 async function startStream(kind) {
-  if (state.live && !state.live.done) state.live.controller.abort();
+  if (state.live && !state.live.done) {
+    state.live.reset = true;
+    state.live.controller.abort();
+  }
   const interval = $("live-interval").value, lead = $("live-lead").value;
   const pace = $("live-pace").value;
   const query = `interval=${encodeURIComponent(interval)}&lead=${encodeURIComponent(lead)}&pace=${pace}`;
   const controller = new AbortController();
-  state.live = { controller, done: false, count: 0, late: 0, total: 0 };
-  for (const [f, v] of [["live-state", "connecting"], ["live-count", "0"], ["live-seq", "–"],
-    ["live-lead-now", "–"], ["live-late", "0"], ["live-abort", "–"]]) setLive(f, v);
+  const live = { controller, done: false, count: 0, late: 0, total: 0 };
+  if (kind === "stored") live.planId = state.plan.id;
+  state.live = live;
+  for (const [f, v] of LIVE_IDLE) setLive(f, v);
+  setLive("live-state", "connecting");
   $("stream-stop").disabled = false;
   const init = { signal: controller.signal, headers: headers({ Accept: "application/x-ndjson" }) };
   let path;
@@ -351,21 +436,25 @@ async function startStream(kind) {
       while ((nl = text.indexOf("\n")) >= 0) {
         const line = text.slice(0, nl);
         text = text.slice(nl + 1);
-        if (line) onEvent(JSON.parse(line));
+        if (line) onEvent(live, JSON.parse(line));
       }
     }
     if (kind === "live") refreshPlans();
   } catch (e) {
-    if (e.name === "AbortError") {
+    if (live.reset) {
+      // Replaced or cleared: the panel is no longer this stream's.
+    } else if (e.name === "AbortError") {
       setLive("live-state", "stopped here");
     } else {
       setLive("live-state", "failed");
       showProblem(e.problem || { title: "Stream failed", detail: e.message });
     }
   } finally {
-    state.live.done = true;
-    paintLive();
-    $("stream-stop").disabled = true;
+    live.done = true;
+    if (state.live === live) {
+      paintLive();
+      $("stream-stop").disabled = true;
+    }
   }
 }
 
@@ -376,7 +465,7 @@ $("token").addEventListener("change", () => localStorage.setItem("basplan-token"
 $("preset").addEventListener("change", () => { $("request").value = state.presets[$("preset").value]; });
 $("plan").addEventListener("click", planRequest);
 $("refresh").addEventListener("click", refreshPlans);
-$("velocity-joint").addEventListener("change", () => state.plan && renderJointRate(state.plan));
+$("velocity-joint").addEventListener("change", () => state.plan && renderJoint(state.plan));
 $("stream-stored").addEventListener("click", () => startStream("stored"));
 $("stream-live").addEventListener("click", () => startStream("live"));
 $("stream-stop").addEventListener("click", () => state.live && state.live.controller.abort());

@@ -143,7 +143,7 @@ fn read_request(path: &Path) -> Result<PlanRequest, CliError> {
     } else {
         std::fs::read_to_string(path).map_err(io_error(path.display()))?
     };
-    Ok(PlanRequest::from_json(&text)?)
+    Ok(http::parse_plan_request(&text)?)
 }
 
 /// Runs the server until SIGTERM or Ctrl-C, then exits within the grace period.

@@ -13,11 +13,16 @@ use axum::http::header;
 
 /// A body type built from parsed JSON, naming the bad field by JSON pointer.
 pub trait FromJsonValue: Sized {
+    /// The body's component in the OpenAPI document, which lists its every shape error.
+    const SCHEMA: &'static str;
+
     /// Builds the value, or says which field has the wrong shape.
     fn from_json_value(value: &serde_json::Value) -> Result<Self, ValidationError>;
 }
 
 impl FromJsonValue for PlanRequest {
+    const SCHEMA: &'static str = "PlanRequest";
+
     fn from_json_value(value: &serde_json::Value) -> Result<Self, ValidationError> {
         PlanRequest::from_value(value)
     }
@@ -78,7 +83,7 @@ impl<T: FromJsonValue> FromRequest<AppState> for Body<T> {
         })?;
         T::from_json_value(&value)
             .map(Body)
-            .map_err(Problem::validation)
+            .map_err(|e| Problem::validation(super::shape::all_errors(T::SCHEMA, &value, e)))
     }
 }
 

@@ -15,6 +15,7 @@ mod pool;
 mod problem;
 mod routes;
 mod schema;
+mod shape;
 mod store;
 mod stream;
 
@@ -216,7 +217,18 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
     let (_, mut doc) = routes(|v1| v1).split_for_parts();
     schema::apply_bounds(&mut doc, &openapi::bounds());
     schema::tag_unions(&mut doc);
+    openapi::stream_parameters(&mut doc);
+    openapi::request_examples(&mut doc);
     doc
+}
+
+/// A plan request read from JSON text, with every shape error listed as the API lists
+/// them (the CLI's `plan` reads its files through this).
+pub fn parse_plan_request(text: &str) -> Result<crate::PlanRequest, crate::ValidationError> {
+    crate::PlanRequest::from_json(text).map_err(|e| match crate::json::parse(text.as_bytes()) {
+        Ok(value) => shape::all_errors("PlanRequest", &value, e),
+        Err(_) => e,
+    })
 }
 
 /// The documented bounds the document has no place for (a test keeps this empty).

@@ -5,6 +5,7 @@
 //! enforces (from its own constants, through [`super::schema`]).
 
 use super::problem::{PROBLEM_JSON, Problem, ProblemType};
+use super::stream::StreamConfig;
 use super::stream::event::Event;
 use crate::setpoints::Setpoint;
 use crate::trajectory::{MotionBody, PlanBody, SampleBody, SteadyState, Summary};
@@ -43,7 +44,9 @@ pub fn bounds() -> Vec<Documented> {
     out
 }
 
-/// The problem `type` URIs, listed on `Problem.type`.
+/// The problem `type` URIs, as the component `ProblemUri` that `Problem.type` refers to.
+/// A named component rather than an inline enum, so that client generators do not name
+/// the inline enum after the property (`ProblemType`) and clash with the slugs' enum.
 struct ProblemTypes;
 
 impl Modify for ProblemTypes {
@@ -51,10 +54,139 @@ impl Modify for ProblemTypes {
         let Some(components) = doc.components.as_mut() else {
             return;
         };
-        if let Some(RefOr::T(Schema::Object(problem))) = components.schemas.get_mut("Problem")
-            && let Some(RefOr::T(Schema::Object(kind))) = problem.properties.get_mut("type")
-        {
-            kind.enum_values = Some(ProblemType::ALL.iter().map(|k| k.uri().into()).collect());
+        let Some(RefOr::T(Schema::Object(problem))) = components.schemas.get_mut("Problem") else {
+            return;
+        };
+        let Some(RefOr::T(Schema::Object(mut kind))) = problem.properties.remove("type") else {
+            return;
+        };
+        kind.enum_values = Some(ProblemType::ALL.iter().map(|k| k.uri().into()).collect());
+        // A URI is no identifier: name each value after its slug for generated clients.
+        let names: Vec<String> = ProblemType::ALL
+            .iter()
+            .map(|k| {
+                let uri = k.uri();
+                uri.trim_start_matches("/problems/")
+                    .replace('-', "_")
+                    .to_ascii_uppercase()
+            })
+            .collect();
+        kind.extensions = Some(
+            utoipa::openapi::extensions::ExtensionsBuilder::new()
+                .add("x-enum-varnames", names)
+                .build(),
+        );
+        problem.properties.insert(
+            "type".into(),
+            RefOr::Ref(utoipa::openapi::Ref::from_schema_name("ProblemUri")),
+        );
+        components
+            .schemas
+            .insert("ProblemUri".into(), RefOr::T(Schema::Object(kind)));
+    }
+}
+
+/// What the stream routes' shared query struct cannot say per route: `window`'s maximum
+/// (the server's default `--stream-max-window`), and that `POST /v1/streams` has no
+/// `last_event_id` (a new plan has nothing to resume; the server refuses it by name).
+pub fn stream_parameters(doc: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::HttpMethod;
+    let max_window = StreamConfig::default().max_window;
+    for item in doc.paths.paths.values_mut() {
+        let operations = [
+            (HttpMethod::Get, item.get.as_mut()),
+            (HttpMethod::Post, item.post.as_mut()),
+        ];
+        for (method, operation) in operations {
+            let Some(parameters) = operation.and_then(|o| o.parameters.as_mut()) else {
+                continue;
+            };
+            if method == HttpMethod::Post {
+                parameters.retain(|p| p.name != "last_event_id");
+            }
+            for p in parameters.iter_mut().filter(|p| p.name == "window") {
+                if let Some(RefOr::T(Schema::Object(o))) = p.schema.as_mut() {
+                    o.maximum = Some(utoipa::Number::UInt(max_window as usize));
+                }
+            }
+        }
+    }
+}
+
+/// The shipped request files offered as request-body examples (what Swagger UI's "Try
+/// it out" fills in): (name, summary, file).
+const PLAN_EXAMPLES: [(&str, &str, &str); 5] = [
+    (
+        "paper_case2",
+        "The paper's case 2: KUKA LBR iiwa 7 on a 0.2 m circle, 30 s at 0.2 s",
+        include_str!("../../examples/paper-case2-iiwa7.json"),
+    ),
+    (
+        "paper_case1",
+        "The paper's case 1: the five-link planar arm on a 1.4 m circle",
+        include_str!("../../examples/paper-case1-five-link.json"),
+    ),
+    (
+        "iiwa7_line",
+        "iiwa 7 along a line, 4 s at 50 ms",
+        include_str!("../../examples/iiwa7-line.json"),
+    ),
+    (
+        "panda_circle",
+        "Franka Panda on a vertical circle, 6 s at 20 ms",
+        include_str!("../../examples/panda-circle.json"),
+    ),
+    (
+        "ur5e_circle_4ms",
+        "UR5e on a small circle at the gateway's 4 ms",
+        include_str!("../../examples/ur5e-circle-4ms.json"),
+    ),
+];
+
+/// Options of the comparison example: the paper's three experiments on three algorithms,
+/// small enough to answer in seconds.
+const COMPARISON_OPTIONS: &str = r#"{"runs": 3, "algorithms": ["bas", "dls", "pso"],
+    "evaluations_per_sample": 500, "microseconds_per_sample": 50.0, "bands": [0.001],
+    "sweeps": []}"#;
+
+/// Puts the examples on the request bodies of `POST /v1/plans`, `/v1/streams` (the plan
+/// files) and `/v1/comparisons` (paper case 2 with [`COMPARISON_OPTIONS`]).
+pub fn request_examples(doc: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::example::ExampleBuilder;
+    let parse = |text: &str| serde_json::from_str::<serde_json::Value>(text).unwrap_or_default();
+    let plans: Vec<(&str, &str, serde_json::Value)> = PLAN_EXAMPLES
+        .iter()
+        .map(|(name, summary, text)| (*name, *summary, parse(text)))
+        .collect();
+    let comparison = serde_json::json!({
+        "request": plans[0].2,
+        "options": parse(COMPARISON_OPTIONS),
+    });
+    let comparisons = [(
+        "paper_case2",
+        "BAS, DLS and PSO on the paper's case 2, 3 runs each",
+        comparison,
+    )];
+    let bodies = [
+        ("/v1/plans", &plans[..]),
+        ("/v1/streams", &plans[..]),
+        ("/v1/comparisons", &comparisons[..]),
+    ];
+    for (path, examples) in bodies {
+        let body = doc
+            .paths
+            .paths
+            .get_mut(path)
+            .and_then(|item| item.post.as_mut())
+            .and_then(|op| op.request_body.as_mut())
+            .and_then(|body| body.content.get_mut("application/json"));
+        let Some(content) = body else { continue };
+        for (name, summary, value) in examples {
+            let example = ExampleBuilder::new()
+                .summary(*summary)
+                .value(Some(value.clone()))
+                .build();
+            content.examples.insert((*name).into(), RefOr::T(example));
         }
     }
 }

@@ -211,12 +211,16 @@ fn bound(o: &mut Object, b: Bound) {
     }
 }
 
-/// serde's internally tagged enums derive as a `oneOf` of `allOf: [{$ref: X}, {tag:
-/// enum [name]}]`. With `X` closed (`additionalProperties: false`, from
-/// `deny_unknown_fields`) no value can match such a branch: the tag is an unknown member
-/// of `X`. So the tag goes into each variant's own schema (a required one-value enum),
-/// and the union becomes a plain `oneOf` of references with a `discriminator`, which JSON
-/// Schema validators and client generators both read.
+/// serde's internally tagged enums derive as a `oneOf` whose branches are either
+/// `allOf: [{$ref: X}, {tag: enum [name]}]` (a newtype variant) or an inline object with
+/// the tag among its properties (a struct variant). With `X` closed
+/// (`additionalProperties: false`, from `deny_unknown_fields`) no value can match the
+/// first kind: the tag is an unknown member of `X`; and client generators refuse both
+/// `allOf` inside a union and a `discriminator` over inline schemas. So the tag goes into
+/// each newtype variant's own schema (a required one-value enum), each inline variant
+/// becomes a component of its own (`<Union><Value>`, as `EventSetpoints`), and the union
+/// becomes a plain `oneOf` of references with a `discriminator`, which JSON Schema
+/// validators and client generators both read.
 pub fn tag_unions(doc: &mut OpenApi) {
     let Some(components) = doc.components.as_mut() else {
         return;
@@ -232,53 +236,129 @@ pub fn tag_unions(doc: &mut OpenApi) {
         };
         let mut mapping = serde_json::Map::new();
         let mut refs = Vec::new();
-        for (tag, value, reference) in &branches {
-            let target = reference.trim_start_matches("#/components/schemas/");
-            if let Some(variant) = schemas.get_mut(target).and_then(|v| v.as_object_mut()) {
-                let properties = variant
-                    .entry("properties")
-                    .or_insert_with(|| serde_json::json!({}));
-                properties[tag.as_str()] = serde_json::json!({ "type": "string", "enum": [value] });
-                let required = variant
-                    .entry("required")
-                    .or_insert_with(|| serde_json::json!([]));
-                if let Some(list) = required.as_array_mut() {
-                    list.insert(0, serde_json::json!(tag));
+        let tag = branches[0].tag.clone();
+        for branch in branches {
+            let target = match branch.variant {
+                Variant::Reference(target) => {
+                    if let Some(variant) = schemas.get_mut(&target).and_then(|v| v.as_object_mut())
+                    {
+                        add_tag(variant, &tag, &branch.value);
+                    }
+                    target
                 }
-            }
-            mapping.insert(value.clone(), serde_json::json!(reference));
+                Variant::Inline(schema) => {
+                    let target = format!("{name}{}", pascal(&branch.value));
+                    schemas.insert(target.clone(), schema);
+                    target
+                }
+            };
+            let reference = format!("#/components/schemas/{target}");
+            mapping.insert(branch.value, serde_json::json!(reference));
             refs.push(serde_json::json!({ "$ref": reference }));
         }
         let union = &mut schemas[&name];
         union["oneOf"] = serde_json::Value::Array(refs);
-        union["discriminator"] = serde_json::json!({
-            "propertyName": branches[0].0,
-            "mapping": mapping,
-        });
+        union["discriminator"] = serde_json::json!({ "propertyName": tag, "mapping": mapping });
     }
     if let Ok(typed) = serde_json::from_value(serde_json::Value::Object(schemas)) {
         components.schemas = typed;
     }
 }
 
-/// (tag, value, reference) of every branch, if each is `allOf: [{$ref}, {tag: [value]}]`
-/// with one tag name throughout.
-fn tagged(branches: &[serde_json::Value]) -> Option<Vec<(String, String, String)>> {
-    let out: Vec<(String, String, String)> = branches
-        .iter()
-        .map(|b| {
-            let parts = b["allOf"].as_array().filter(|p| p.len() == 2)?;
-            let reference = parts[0]["$ref"].as_str()?.to_owned();
-            let properties = parts[1]["properties"]
-                .as_object()
-                .filter(|p| p.len() == 1)?;
-            let (tag, schema) = properties.iter().next()?;
-            let value = schema["enum"].as_array().filter(|e| e.len() == 1)?[0]
-                .as_str()?
-                .to_owned();
-            Some((tag.clone(), value, reference))
+/// One branch of a tagged union: its tag, the tag's value, and the variant's schema.
+struct Branch {
+    tag: String,
+    value: String,
+    variant: Variant,
+}
+
+enum Variant {
+    /// A newtype variant: the component it wraps.
+    Reference(String),
+    /// A struct variant: its object schema, the tag included.
+    Inline(serde_json::Value),
+}
+
+/// Makes `tag: value` a required member of an object schema.
+fn add_tag(variant: &mut serde_json::Map<String, serde_json::Value>, tag: &str, value: &str) {
+    let properties = variant
+        .entry("properties")
+        .or_insert_with(|| serde_json::json!({}));
+    properties[tag] = serde_json::json!({ "type": "string", "enum": [value] });
+    let required = variant
+        .entry("required")
+        .or_insert_with(|| serde_json::json!([]));
+    if let Some(list) = required.as_array_mut()
+        && !list.iter().any(|r| r == tag)
+    {
+        list.insert(0, serde_json::json!(tag));
+    }
+}
+
+/// `rest_to_rest` → `RestToRest`.
+fn pascal(value: &str) -> String {
+    value
+        .split(['_', '-'])
+        .map(|w| {
+            let mut c = w.chars();
+            c.next()
+                .map(|h| h.to_ascii_uppercase().to_string() + c.as_str())
+                .unwrap_or_default()
         })
-        .collect::<Option<_>>()?;
-    let first = &out.first()?.0;
-    out.iter().all(|(t, _, _)| t == first).then_some(out)
+        .collect()
+}
+
+/// The single string a one-value enum schema allows.
+fn only_value(schema: &serde_json::Value) -> Option<String> {
+    let values = schema["enum"].as_array().filter(|e| e.len() == 1)?;
+    Some(values[0].as_str()?.to_owned())
+}
+
+/// Every branch of a union, if each is a tagged variant with one tag name throughout.
+fn tagged(branches: &[serde_json::Value]) -> Option<Vec<Branch>> {
+    let inline_tags = |b: &serde_json::Value| -> Vec<String> {
+        b["properties"]
+            .as_object()
+            .map(|p| {
+                p.iter()
+                    .filter(|(_, s)| only_value(s).is_some())
+                    .map(|(k, _)| k.clone())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    // The tag of a newtype variant is the only member of its second part; of a union of
+    // struct variants, the one one-value member every branch has.
+    let tag = branches.iter().find_map(|b| {
+        let parts = b["allOf"].as_array()?;
+        let properties = parts.get(1)?["properties"].as_object()?;
+        (properties.len() == 1).then(|| properties.keys().next().cloned())?
+    });
+    let tag = tag.or_else(|| {
+        let first = inline_tags(branches.first()?);
+        first
+            .into_iter()
+            .find(|t| branches.iter().all(|b| inline_tags(b).contains(t)))
+    })?;
+    branches
+        .iter()
+        .map(|b| match b["allOf"].as_array() {
+            Some(parts) if parts.len() == 2 => {
+                let reference = parts[0]["$ref"].as_str()?;
+                let value = only_value(&parts[1]["properties"][tag.as_str()])?;
+                let target = reference.strip_prefix("#/components/schemas/")?.to_owned();
+                Some(Branch {
+                    tag: tag.clone(),
+                    value,
+                    variant: Variant::Reference(target),
+                })
+            }
+            Some(_) => None,
+            None => Some(Branch {
+                tag: tag.clone(),
+                value: only_value(&b["properties"][tag.as_str()])?,
+                variant: Variant::Inline(b.clone()),
+            }),
+        })
+        .collect()
 }

@@ -165,7 +165,7 @@ pub fn plan_with(
     for w in robot.warnings() {
         traj.add_warning(w.clone());
     }
-    traj.finish(task.steady_state_from, counters, figures.figures);
+    traj.finish(task.steady_state_from, band, counters, figures.figures);
     Ok(traj)
 }
 

@@ -34,6 +34,8 @@ pub struct Summary {
     /// the same time, start and stop included (m), sampled every 1 ms (32 times a sample
     /// interval when that is coarser).
     pub path_deviation: f64,
+    /// The position error band of the accept rule (m): the solver's `error_band`.
+    pub error_band: f64,
     /// Samples outside the error band (`error > error_band`): the band could not be met
     /// within the velocity limits and the round cap. The accept rule may still have taken
     /// such a sample because it beat the previous one; it is flagged all the same.
@@ -90,10 +92,17 @@ pub(crate) struct Counters {
 
 impl Trajectory {
     /// Computes the summary and warnings once every sample is in.
-    pub(crate) fn finish(&mut self, steady_from: f64, c: Counters, motion: MotionFigures) {
+    pub(crate) fn finish(
+        &mut self,
+        steady_from: f64,
+        error_band: f64,
+        c: Counters,
+        motion: MotionFigures,
+    ) {
         let n = self.len();
         let ts = self.sample_interval;
         let mut s = Summary {
+            error_band,
             rounds: c.rounds,
             fk_evaluations: c.fk_evaluations,
             solve_ms: c.solve_ms,
@@ -221,6 +230,7 @@ mod tests {
         }
         t.finish(
             0.2,
+            1e-5,
             Counters {
                 rounds: 5,
                 fk_evaluations: 40,
@@ -247,6 +257,7 @@ mod tests {
         let rms = ((100.0 + 400.0) / 2.0f64).sqrt();
         assert!((s.rms_joint_acceleration - rms).abs() < 1e-9);
         assert_eq!(s.flagged_samples, 1);
+        assert_eq!(s.error_band, 1e-5);
         assert_eq!(s.steady_state.samples, 2);
         assert!((s.steady_state.mean_abs_xyz[0] - 1e-3).abs() < 1e-15);
         assert_eq!(s.steady_state.std_xyz, [0.0; 3]);

@@ -46,6 +46,11 @@ pub struct PlanBody<'a> {
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 #[cfg_attr(feature = "server", schema(as = Motion))]
 pub struct MotionBody<'a> {
+    /// Lower position limit per joint (rad, m for a prismatic joint); `null` for a joint
+    /// without one (a continuous joint).
+    pub min_positions: Vec<Option<f64>>,
+    /// Upper position limit per joint, likewise.
+    pub max_positions: Vec<Option<f64>>,
     /// Acceleration limit per joint (rad/s², m/s² for a prismatic joint).
     pub max_accelerations: &'a [f64],
     /// Jerk limit per joint (rad/s³, m/s³ for a prismatic joint).
@@ -54,6 +59,11 @@ pub struct MotionBody<'a> {
     pub stop: f64,
     /// Time from which the motion is at rest (s): the last sample's time plus `stop`.
     pub rest_from: f64,
+}
+
+/// Limits as JSON can carry them: an infinite one (no limit) as `None`.
+fn finite(limits: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
+    limits.map(|v| v.is_finite().then_some(v)).collect()
 }
 
 /// One sample of a trajectory.
@@ -110,6 +120,8 @@ impl Trajectory {
             sample_interval: self.sample_interval,
             samples: Samples(self),
             motion: MotionBody {
+                min_positions: finite(self.motion.positions.iter().map(|r| r.min)),
+                max_positions: finite(self.motion.positions.iter().map(|r| r.max)),
                 max_accelerations: &self.motion.acceleration,
                 max_jerks: &self.motion.jerk,
                 stop: self.motion.stop,

@@ -20,7 +20,8 @@ const problems = [];
 // Set while a step provokes an error on purpose: Chromium logs the 422 of the bad request.
 let expected = null;
 try {
-  const page = await browser.newPage({ viewport: { width: 1600, height: 1400 } });
+  // An operator's laptop-sized window: what was cut off or unreadable at this size is checked.
+  const page = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
   page.on("console", (m) => {
     if (m.type() === "error" && !(expected && m.text().includes(expected))) problems.push("console: " + m.text());
   });
@@ -80,6 +81,29 @@ try {
   check(acc[1].every((a, k) => a === plan.samples[k].accelerations[0]), "the acceleration plot is the plan's");
   check(acc[2].every((a) => a === aMax) && acc[3].every((a) => a === -aMax), "the ±limit is the joint's acceleration limit");
   check(acc[1].every((a) => Math.abs(a) <= aMax), "accelerations inside the limit");
+  // The error chart draws the band the samples were flagged against.
+  const band = await page.evaluate(() => window.basplan.charts["chart-error"].data[2]);
+  check(band.length === plan.samples.length && band.every((b) => b === s.error_band),
+    `the error chart's band is the plan's ${s.error_band}`);
+  // Every joint's charts are readable: the data spans at least a sixth of the velocity and
+  // acceleration axes (a limit far off is left off scale and named in the legend), and the
+  // position chart draws the joint's limits.
+  const joints = plan.joint_names.length;
+  for (let i = 0; i < joints; i++) {
+    await page.selectOption("#velocity-joint", String(i));
+    const view = await page.evaluate(() => {
+      const c = window.basplan.charts;
+      const reach = (id) => ({ max: c[id].scales.y.max,
+        data: c[id].data[1].reduce((a, v) => Math.max(a, Math.abs(v)), 0) });
+      return { v: reach("chart-velocity"), a: reach("chart-acceleration"), q: c["chart-position"].data };
+    });
+    for (const [what, r] of [["velocity", view.v], ["acceleration", view.a]]) {
+      check(r.data >= r.max / 6, `joint ${i} ${what}: data reaches ${r.data} on an axis to ${r.max}`);
+    }
+    const [lo, hi] = [plan.motion.min_positions[i], plan.motion.max_positions[i]];
+    check(view.q.length === 4 && view.q[2][0] === lo && view.q[3][0] === hi,
+      `joint ${i}: the position chart draws its limits ${lo}, ${hi}`);
+  }
   // The path canvases were drawn on.
   const inked = await page.evaluate(() => ["path-xy", "path-xz"].every((id) => {
     const c = document.getElementById(id);
@@ -89,9 +113,17 @@ try {
   }));
   check(inked, "the path projections are drawn");
 
-  // The stored-plans list holds it.
+  // The stored-plans list holds it, inside its panel: no column or button cut off.
   await page.click("#refresh");
   await page.waitForSelector(`#plans tr[data-id="${id}"]`);
+  const fit = await page.evaluate((id) => {
+    const panel = document.getElementById("editor-panel").getBoundingClientRect();
+    const wrap = document.querySelector(".table-wrap");
+    const button = document.querySelector(`#plans tr[data-id="${id}"] button`).getBoundingClientRect();
+    return { overflow: wrap.scrollWidth - wrap.clientWidth, right: button.right, panel: panel.right };
+  }, id);
+  check(fit.overflow <= 0, `the stored-plans table overflows by ${fit.overflow} px`);
+  check(fit.right <= fit.panel, `the Open button ends at ${fit.right}, past its panel at ${fit.panel}`);
 
   // Live: stream the stored plan and watch setpoints arrive, then plan-as-you-stream.
   await page.fill("#live-interval", "0.02");
@@ -116,6 +148,38 @@ try {
   // One setpoint per sample, the stop's, and the final one at rest: all the header announced.
   check(count === total && count > plan.samples.length, `plan-as-you-stream delivered ${count} of ${total} setpoints`);
   check((await page.textContent("#live-late")) === "0", "no late setpoints");
+
+  // Switching robots: a stream of the KUKA plan in progress, then a URDF SCARA with a
+  // prismatic lift is planned. The live panel lets the KUKA stream go, and every caption
+  // names the SCARA's units.
+  await page.selectOption("#live-pace", "realtime");
+  await page.fill("#live-interval", "0.02");
+  await page.click("#stream-stored");
+  await page.waitForFunction(() => Number(document.getElementById("live-count").textContent) >= 5,
+    null, { timeout: 20000 });
+  await page.selectOption("#preset", "scara");
+  await page.click("#plan");
+  await page.waitForFunction((id) => {
+    const shown = document.getElementById("plan-id").dataset.id;
+    return shown && shown !== id && window.basplan.plan.robot !== "kuka-iiwa7-r800";
+  }, id);
+  await page.waitForTimeout(500);
+  const live = await page.evaluate(() => ({
+    state: document.getElementById("live-state").textContent,
+    count: document.getElementById("live-count").textContent,
+    chart: Boolean(window.basplan.charts["chart-live"]),
+  }));
+  check(live.state === "idle" && live.count === "0" && !live.chart,
+    `after switching robots the live panel shows ${JSON.stringify(live)}`);
+  const scara = await page.evaluate(() => window.basplan.plan);
+  const lift = scara.joint_units.indexOf("m");
+  check(lift >= 0, `the SCARA has a prismatic joint (units ${scara.joint_units})`);
+  const units = await page.textContent("#joints-unit");
+  check(units.split(", ").sort().join() === "m,rad", `the joint chart's caption says '${units}'`);
+  await page.selectOption("#velocity-joint", String(lift));
+  const captions = await page.evaluate(() => ["position-unit", "velocity-unit", "acceleration-unit"]
+    .map((id) => document.getElementById(id).textContent));
+  check(captions.join() === "m,m/s,m/s²", `the lift's captions say ${captions}`);
   await page.screenshot({ path: screenshot, fullPage: true });
   check(problems.length === 0, "browser reported: " + JSON.stringify(problems));
   console.log(`ok: plan ${id}, ${plan.samples.length} samples, ${count} live setpoints; screenshot ${screenshot}`);

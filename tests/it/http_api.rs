@@ -339,6 +339,62 @@ fn every_error_class_is_a_problem() {
     many["duration"] = json!(0);
     let p = problem(post(&server, &many), StatusCode::UNPROCESSABLE_ENTITY);
     assert!(p["errors"].as_array().expect("errors").len() >= 2, "{p}");
+    // Every shape error at once too, in JSON words: the issue's `{"robot": "ur5e"}`, and
+    // wrong types, an unknown member and a short vector in one body.
+    let errors = |body: &Value| -> Vec<(String, String)> {
+        let p = problem(post(&server, body), StatusCode::UNPROCESSABLE_ENTITY);
+        let mut e: Vec<(String, String)> = p["errors"]
+            .as_array()
+            .expect("errors")
+            .iter()
+            .map(|e| {
+                (
+                    e["pointer"].as_str().unwrap_or("").into(),
+                    e["message"].as_str().unwrap_or("").into(),
+                )
+            })
+            .collect();
+        e.sort();
+        e
+    };
+    let required = |p: &str| (p.to_owned(), "is required".to_owned());
+    assert_eq!(
+        errors(&json!({"robot": "ur5e"})),
+        [
+            required("/duration"),
+            required("/path"),
+            required("/sample_interval"),
+            required("/velocity_limit")
+        ]
+    );
+    let mut shapes = base.clone();
+    shapes["duration"] = json!("x");
+    shapes["velocity_limit"]["h"] = json!(null);
+    shapes["path"]["center"] = json!([0.3, 0.3]);
+    shapes["solver"] = json!({"algorithm": "bas", "seed": "one", "bogus": 1});
+    let found = errors(&shapes);
+    let at = |p: &str| found.iter().find(|(q, _)| q == p).map(|(_, m)| m.as_str());
+    assert_eq!(
+        at("/duration"),
+        Some("must be a number, got the string \"x\""),
+        "{found:?}"
+    );
+    assert_eq!(
+        at("/velocity_limit/h"),
+        Some("must be a number, got null"),
+        "{found:?}"
+    );
+    assert_eq!(
+        at("/path/center"),
+        Some("must be an array of 3 numbers, got 2 items"),
+        "{found:?}"
+    );
+    assert!(
+        at("/solver/seed").is_some_and(|m| m.starts_with("must be a whole number")),
+        "{found:?}"
+    );
+    assert!(at("/solver/bogus").is_some(), "{found:?}");
+    assert_eq!(found.len(), 5, "{found:?}");
 
     // 413, declared and chunked. The server answers as soon as it knows and closes, so the
     // client writes what it can and then reads the answer (a client library would see a

@@ -2,11 +2,12 @@
 //! per file: the planner checked by an independent oracle, the paper's cases, golden
 //! trajectories, the HTTP API and the streams over a real socket, executable motion checked at 1 ms, robots and URDF, the
 //! OpenAPI document, the command line, the binary's start and stop, the module layering,
-//! and the dashboard in headless Chromium.
+//! the dashboard in headless Chromium, and a client generated from the OpenAPI document.
 
 mod cli;
 mod comparison;
 mod dashboard;
+mod generated_client;
 mod golden;
 mod hardening;
 mod http_api;

@@ -23,6 +23,8 @@ pub struct ComparisonRequest {
 }
 
 impl FromJsonValue for ComparisonRequest {
+    const SCHEMA: &'static str = "ComparisonRequest";
+
     fn from_json_value(value: &serde_json::Value) -> Result<Self, ValidationError> {
         let Some(obj) = value.as_object() else {
             return Err(ValidationError::one(

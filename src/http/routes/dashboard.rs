@@ -14,6 +14,7 @@ const UPLOT: &str = include_str!("../../../assets/uplot/uPlot.iife.min.js");
 const UPLOT_CSS: &str = include_str!("../../../assets/uplot/uPlot.min.css");
 const CASE1: &str = include_str!("../../../examples/paper-case1-five-link.json");
 const CASE2: &str = include_str!("../../../examples/paper-case2-iiwa7.json");
+const SCARA: &str = include_str!("../../../examples/urdf-scara-lift.json");
 
 /// The dashboard routes (outside `/v1`, so the page loads without a token; its API calls
 /// carry the token the operator types).
@@ -31,4 +32,5 @@ pub fn router() -> Router<AppState> {
         )
         .route("/dashboard/examples/case1.json", get(|| asset(JSON, CASE1)))
         .route("/dashboard/examples/case2.json", get(|| asset(JSON, CASE2)))
+        .route("/dashboard/examples/scara.json", get(|| asset(JSON, SCARA)))
 }

@@ -46,8 +46,10 @@ use tokio_util::task::AbortOnDropHandle;
         crate::http::stream::StreamQuery
     ),
     responses(
-        (status = 200, description = "The stream: SSE by default, NDJSON for Accept: application/x-ndjson",
-            content((Event = "text/event-stream"), (Event = "application/x-ndjson"))),
+        (status = 200, description = "The stream: SSE by default, NDJSON for Accept: application/x-ndjson. \
+            Each SSE `data:` and each NDJSON line is one `Event` (components/schemas/Event); the body \
+            is a sequence of them, so it is documented as text",
+            content((String = "text/event-stream"), (String = "application/x-ndjson"))),
         (status = 204, description = "Last-Event-ID is the final setpoint: nothing is left to send"),
         StreamErrors
     ),
@@ -88,9 +90,10 @@ pub async fn stream_plan(
     params(crate::http::stream::StreamQuery),
     request_body(content = PlanRequest, content_type = "application/json"),
     responses(
-        (status = 201, description = "The stream of the plan being solved; Location names the stored plan",
+        (status = 201, description = "The stream of the plan being solved, as for a stored plan's \
+            stream (a sequence of `Event`s, SSE or NDJSON); Location names the stored plan",
             headers(("Location" = String, description = "/v1/plans/{id}")),
-            content((Event = "text/event-stream"), (Event = "application/x-ndjson"))),
+            content((String = "text/event-stream"), (String = "application/x-ndjson"))),
         CreateStreamErrors
     ),
     security((), ("bearer" = []))

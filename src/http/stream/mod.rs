@@ -87,14 +87,16 @@ pub struct StreamQuery {
     /// `realtime` (default) or `asap`.
     pace: Option<Pace>,
     /// Realtime pacing: how far ahead of its time each setpoint is sent (s), 0.001 to
-    /// 60; default 0.1.
+    /// 60; default the server's `--stream-lead-s` (0.5 unless set).
     #[param(minimum = 0.001, maximum = 60.0)]
     lead: Option<f64>,
-    /// WebSocket only: most setpoints sent and not yet acknowledged; default and maximum
-    /// the server's `--stream-max-window`.
+    /// WebSocket only: most setpoints sent and not yet acknowledged, at least `batch`;
+    /// default and maximum the server's `--stream-max-window` (the documented maximum is
+    /// its default).
     #[param(minimum = 1)]
     window: Option<u64>,
-    /// Resume after this sequence number (as the `Last-Event-ID` header does).
+    /// Resume after this sequence number (as the `Last-Event-ID` header does). Stored
+    /// plans only: `POST /v1/streams` starts a new plan and does not list it.
     last_event_id: Option<u64>,
 }
 
