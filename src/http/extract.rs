@@ -7,6 +7,7 @@
 use super::AppState;
 use super::problem::{Problem, ProblemType};
 use crate::json::{JsonError, duplicate_key};
+use crate::validation::in_json_words;
 use crate::{PlanRequest, ValidationError};
 use axum::extract::{FromRequest, Request};
 use axum::http::header;
@@ -114,12 +115,52 @@ fn require_json(headers: &axum::http::HeaderMap) -> Result<(), Problem> {
     }
 }
 
-/// A query string as `T`, with the failing parameter named (`/query/<name>`).
+/// A query string as `T`, with every failing parameter named (`/query/<name>`). serde
+/// stops at the first bad parameter; every field of a query struct is optional, so each
+/// parameter is then read alone to name every bad one.
 pub(crate) fn query<T: serde::de::DeserializeOwned>(
     raw: Option<&str>,
 ) -> Result<T, ValidationError> {
-    let de =
-        serde_urlencoded::Deserializer::new(form_urlencoded::parse(raw.unwrap_or("").as_bytes()));
+    let raw = raw.unwrap_or("");
+    let first = match query_one::<T>(raw) {
+        Ok(v) => return Ok(v),
+        Err(e) => e,
+    };
+    let mut errors = Vec::new();
+    for (key, value) in form_urlencoded::parse(raw.as_bytes()) {
+        let alone: String = form_urlencoded::Serializer::new(String::new())
+            .append_pair(&key, &value)
+            .finish();
+        if let Err(e) = query_one::<T>(&alone) {
+            errors.extend(e.errors.into_iter().map(|mut e| {
+                e.message = number_words(e.message, &value);
+                e
+            }));
+        }
+    }
+    // A parameter named twice, say, fails only together: keep serde's own error then.
+    if errors.is_empty() {
+        return Err(first);
+    }
+    Err(ValidationError { errors })
+}
+
+/// Rust's number-parsing messages in JSON words, with the value given.
+fn number_words(message: String, value: &str) -> String {
+    let wanted = match message.as_str() {
+        "invalid float literal" | "cannot parse float from empty string" => "a number",
+        "invalid digit found in string" | "number too large to fit in target type" => {
+            "a whole number >= 0"
+        }
+        "cannot parse integer from empty string" => "a whole number >= 0",
+        _ => return message,
+    };
+    format!("must be {wanted}, got '{value}'")
+}
+
+/// serde's first error of a query string, at its parameter.
+fn query_one<T: serde::de::DeserializeOwned>(raw: &str) -> Result<T, ValidationError> {
+    let de = serde_urlencoded::Deserializer::new(form_urlencoded::parse(raw.as_bytes()));
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
         let pointer = if path == "." {
@@ -127,6 +168,6 @@ pub(crate) fn query<T: serde::de::DeserializeOwned>(
         } else {
             format!("/query/{path}")
         };
-        ValidationError::one(pointer, e.into_inner().to_string())
+        ValidationError::one(pointer, in_json_words(&e.into_inner().to_string()))
     })
 }

@@ -366,6 +366,36 @@ fn bad_stream_parameters_are_named_problems() {
             "{query}: {problem}"
         );
     }
+    // Every bad parameter at once, in words.
+    let resp = open(
+        &server,
+        &format!("/v1/plans/{id}/stream?interval=abc&batch=x&pace=fast&speed=2"),
+        &[],
+    );
+    assert_eq!(resp.status, 422);
+    let problem: Value = serde_json::from_str(&resp.text()).expect("problem");
+    let errors: Vec<(&str, &str)> = problem["errors"]
+        .as_array()
+        .expect("errors")
+        .iter()
+        .map(|e| {
+            (
+                e["pointer"].as_str().unwrap_or(""),
+                e["message"].as_str().unwrap_or(""),
+            )
+        })
+        .collect();
+    assert_eq!(errors.len(), 4, "{problem}");
+    assert_eq!(
+        errors[0],
+        ("/query/interval", "must be a number, got 'abc'")
+    );
+    assert_eq!(
+        errors[1],
+        ("/query/batch", "must be a whole number >= 0, got 'x'")
+    );
+    assert_eq!(errors[2].0, "/query/pace");
+    assert_eq!(errors[3].0, "/query/speed");
     let resp = open(
         &server,
         &format!("/v1/plans/{id}/stream"),
