@@ -77,6 +77,10 @@ pub(crate) enum PlanFormat {
 }
 
 /// The server's defaults, which the flags show and fall back to.
+/// The plan store of `basplan serve`: a database in `basplan-data/` beside where the
+/// service runs, created at first start.
+const DEFAULT_STORE: &str = "sqlite://basplan-data/plans.sqlite3";
+
 fn server_defaults() -> http::Config {
     http::Config::default()
 }
@@ -212,6 +216,10 @@ pub(crate) struct ServeArgs {
     /// Highest solver.max_rounds a request may ask for.
     #[arg(long, env = "BASPLAN_MAX_ROUNDS", default_value_t = server_defaults().limits.max_rounds)]
     pub(crate) max_rounds: u64,
+    /// Where plans are kept: `sqlite://PATH` (durable: plans survive a restart) or
+    /// `memory` (lost when the process stops).
+    #[arg(long, env = "BASPLAN_STORE", default_value = DEFAULT_STORE)]
+    pub(crate) store: http::StoreUrl,
     /// Most plans kept in the store (oldest evicted first).
     #[arg(long, env = "BASPLAN_STORE_PLANS", default_value_t = server_defaults().store.max_plans)]
     pub(crate) store_plans: usize,
@@ -297,6 +305,7 @@ impl ServeArgs {
                 max_plans: self.store_plans,
                 max_bytes: self.store_bytes,
             },
+            store_url: self.store.clone(),
             solve_timeout: seconds("solve-timeout-s", self.solve_timeout_s)?,
             body_timeout: seconds("body-timeout-s", self.body_timeout_s)?,
             token: self.token.clone().filter(|t| !t.is_empty()),

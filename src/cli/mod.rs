@@ -157,18 +157,24 @@ fn serve(args: &ServeArgs, library: RobotLibrary) -> Result<(), CliError> {
         .build()
         .map_err(|e| CliError::Serve(format!("runtime: {e}")))?;
     let result = runtime.block_on(async move {
-        let listener = tokio::net::TcpListener::bind(config.bind)
+        // The state first: a plan store that cannot be opened stops the start before the
+        // service claims to listen.
+        let bind = config.bind;
+        let open = config.token.is_none();
+        let workers = config.workers;
+        let robots: Vec<String> = library.ids().into_iter().map(str::to_owned).collect();
+        let state =
+            http::AppState::new(config, library).map_err(|e| CliError::Serve(e.to_string()))?;
+        let listener = tokio::net::TcpListener::bind(bind)
             .await
-            .map_err(|e| CliError::Serve(format!("cannot listen on {}: {e}", config.bind)))?;
+            .map_err(|e| CliError::Serve(format!("cannot listen on {bind}: {e}")))?;
         let addr = listener
             .local_addr()
             .map_err(|e| CliError::Serve(e.to_string()))?;
-        if config.token.is_none() {
+        if open {
             tracing::warn!("no token configured (--token / BASPLAN_TOKEN): /v1 is open to anyone who can reach {addr}");
         }
-        tracing::info!(%addr, workers = config.workers, robots = ?library.ids(), "basplan listening");
-        let state =
-            http::AppState::new(config, library).map_err(|e| CliError::Serve(e.to_string()))?;
+        tracing::info!(%addr, workers, robots = ?robots, store = %state.store_url(), "basplan listening");
         http::serve(listener, state, http::shutdown_signal())
             .await
             .map_err(|e| CliError::Serve(e.to_string()))

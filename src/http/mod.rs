@@ -21,7 +21,7 @@ mod stream;
 
 pub use connections::ConnectionLimits;
 pub use problem::{PROBLEM_JSON, Problem, ProblemType};
-pub use store::StoreBounds;
+pub use store::{StoreBounds, StoreUrl};
 pub use stream::StreamConfig;
 
 use crate::{Limits, RobotLibrary};
@@ -56,6 +56,8 @@ pub struct Config {
     pub max_body_bytes: usize,
     /// Plan store bounds.
     pub store: StoreBounds,
+    /// Where plans are kept (`memory` unless set; the command line's default is SQLite).
+    pub store_url: StoreUrl,
     /// Longest solve before it is stopped.
     pub solve_timeout: Duration,
     /// Longest pause while a client sends its body.
@@ -91,6 +93,7 @@ impl Default for Config {
                 max_plans: 1_000,
                 max_bytes: 512 << 20,
             },
+            store_url: StoreUrl::Memory,
             solve_timeout: Duration::from_secs(120),
             body_timeout: Duration::from_secs(10),
             token: None,
@@ -127,6 +130,9 @@ pub enum StartError {
     /// The metrics registry refused a metric.
     #[error("cannot register the metrics: {0}")]
     Metrics(#[from] prometheus::Error),
+    /// The plan store could not be opened.
+    #[error("cannot open the plan store: {0}")]
+    Store(#[from] store::StoreError),
 }
 
 impl AppState {
@@ -139,7 +145,7 @@ impl AppState {
                 config.solve_timeout,
                 metrics.clone(),
             )),
-            store: Arc::new(store::PlanStore::new(config.store)),
+            store: Arc::new(store::PlanStore::open(&config.store_url, config.store)?),
             metrics,
             library: Arc::new(library),
             openapi_json: openapi_json().into(),
@@ -149,6 +155,31 @@ impl AppState {
             shutdown: watch::Sender::new(false),
             pacer: stream::pacer::Pacer::start()?,
         })
+    }
+
+    /// The stored plan `id`, or a 404 that says why it may be gone. Read on a blocking
+    /// thread: a durable store reads its database file.
+    async fn stored_plan(&self, id: &str) -> Result<Arc<crate::Trajectory>, problem::Problem> {
+        let store = self.store.clone();
+        let key = id.to_owned();
+        let found = tokio::task::spawn_blocking(move || store.get(&key))
+            .await
+            .map_err(|e| problem::Problem::internal(format!("the store read failed: {e}")))??;
+        found.ok_or_else(|| {
+            let b = self.store.bounds();
+            problem::Problem::new(
+                problem::ProblemType::NotFound,
+                format!(
+                    "no stored plan has id '{id}'; plans are evicted oldest first past {} plans or {} bytes",
+                    b.max_plans, b.max_bytes
+                ),
+            )
+        })
+    }
+
+    /// Where this server keeps its plans.
+    pub fn store_url(&self) -> &StoreUrl {
+        &self.config.store_url
     }
 
     fn is_shutting_down(&self) -> bool {

@@ -57,11 +57,13 @@ pub enum ProblemType {
     SolveTimeout,
     /// 503: the server is shutting down.
     ShuttingDown,
+    /// 503: the plan store cannot be read or written now (its database is unreachable).
+    StoreUnavailable,
 }
 
 impl ProblemType {
     /// Every kind, for the OpenAPI document.
-    pub const ALL: [ProblemType; 19] = [
+    pub const ALL: [ProblemType; 20] = [
         ProblemType::MalformedJson,
         ProblemType::BadBody,
         ProblemType::WebsocketRequired,
@@ -81,6 +83,7 @@ impl ProblemType {
         ProblemType::TooManyConnections,
         ProblemType::SolveTimeout,
         ProblemType::ShuttingDown,
+        ProblemType::StoreUnavailable,
     ];
 
     /// The HTTP status of this kind.
@@ -99,9 +102,8 @@ impl ProblemType {
             Validation => StatusCode::UNPROCESSABLE_ENTITY,
             HeadersTooLarge => StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE,
             Internal => StatusCode::INTERNAL_SERVER_ERROR,
-            Busy | TooManyStreams | TooManyConnections | SolveTimeout | ShuttingDown => {
-                StatusCode::SERVICE_UNAVAILABLE
-            }
+            Busy | TooManyStreams | TooManyConnections | SolveTimeout | ShuttingDown
+            | StoreUnavailable => StatusCode::SERVICE_UNAVAILABLE,
         }
     }
 
@@ -128,6 +130,7 @@ impl ProblemType {
             TooManyConnections => "Too many connections",
             SolveTimeout => "Solve timed out",
             ShuttingDown => "Shutting down",
+            StoreUnavailable => "Plan store unavailable",
         }
     }
 
@@ -302,6 +305,15 @@ impl From<SolveError> for Problem {
             SolveError::Cancelled => shutting_down(),
             SolveError::Internal(msg) => Problem::internal(msg),
         }
+    }
+}
+
+/// A plan store that failed: 503, so that a client retries rather than trusts an answer
+/// the store did not keep.
+impl From<crate::http::store::StoreError> for Problem {
+    fn from(e: crate::http::store::StoreError) -> Self {
+        tracing::error!(error = %e, "plan store");
+        Problem::new(ProblemType::StoreUnavailable, e.to_string()).retry_after(1)
     }
 }
 

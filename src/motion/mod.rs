@@ -22,7 +22,7 @@ pub(crate) use piece::Pieces;
 use crate::robot::JointRange;
 
 /// What every piece of one plan's motion is held to.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MotionSpec {
     /// Ts (s).
     pub sample_interval: f64,

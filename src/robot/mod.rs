@@ -25,7 +25,7 @@ use serde::{Serialize, Serializer};
 use std::collections::BTreeMap;
 
 /// A joint's position range `[min, max]` (rad or m); ±∞ when unbounded.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JointRange {
     /// Lower limit.
     pub min: f64,

@@ -9,12 +9,15 @@
 //! recomputed.
 //!
 //! `summary.rs` computes the figures of merit, `wire.rs` is the one declaration of the
-//! JSON body (borrowed views, documented by their own schema), `csv.rs` the CSV body.
+//! JSON body (borrowed views, documented by their own schema), `csv.rs` the CSV body,
+//! `stored.rs` the plan store's encoding.
 
 mod csv;
+mod stored;
 mod summary;
 mod wire;
 
+pub use stored::{STORED_FORMAT, StoredError};
 pub(crate) use summary::{Counters, MotionFigures};
 pub use summary::{SteadyState, Summary};
 pub use wire::{MotionBody, PlanBody, SampleBody};
@@ -25,7 +28,10 @@ use crate::solve::Algorithm;
 use nalgebra::Vector3;
 
 /// A planned joint trajectory.
-#[derive(Debug, Clone)]
+///
+/// Its serde form is the plan store's encoding ([`Trajectory::to_stored`]), every column
+/// bit for bit; the JSON body served is [`Trajectory::body`].
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Trajectory {
     robot: String,
     joint_names: Vec<String>,

@@ -3,10 +3,10 @@
 //! flagged samples, and the solver's work.
 
 use super::Trajectory;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Figures of merit over a whole trajectory.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct Summary {
     /// Largest position error over all samples, sample 0 included (m).
@@ -54,7 +54,7 @@ pub struct Summary {
 }
 
 /// Error statistics from `from_t` to the end.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
 pub struct SteadyState {
     /// Start of the window (s).

@@ -7,6 +7,7 @@
 mod cli;
 mod comparison;
 mod dashboard;
+mod durable_store;
 mod generated_client;
 mod golden;
 mod hardening;

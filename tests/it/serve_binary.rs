@@ -1,111 +1,12 @@
 //! The real `basplan` binary: starts from flags and environment, logs structured lines,
 //! and shuts down on SIGTERM within its grace period, even with a solve running.
 
+use crate::support::binary::Binary;
 use crate::support::server::long_request;
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::{SocketAddr, TcpStream};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc;
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-/// A running binary, its address, and its log lines as they come.
-struct Binary {
-    child: Child,
-    addr: SocketAddr,
-    logs: mpsc::Receiver<String>,
-    seen: Vec<String>,
-}
-
-impl Binary {
-    fn start(args: &[&str], env: &[(&str, &str)]) -> Binary {
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_basplan"));
-        cmd.args(["serve", "--bind", "127.0.0.1:0"])
-            .args(args)
-            .env_remove("BASPLAN_TOKEN")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped());
-        for (k, v) in env {
-            cmd.env(k, v);
-        }
-        let mut child = cmd.spawn().expect("spawn basplan");
-        let stderr = child.stderr.take().expect("stderr");
-        let (tx, logs) = mpsc::channel();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-                if tx.send(line).is_err() {
-                    break;
-                }
-            }
-        });
-        let mut b = Binary {
-            child,
-            addr: SocketAddr::from(([0, 0, 0, 0], 0)),
-            logs,
-            seen: Vec::new(),
-        };
-        let line = b.wait_for_log("listening");
-        let addr = line
-            .split(|c: char| c.is_whitespace() || c == '"' || c == ',')
-            .find_map(|w| {
-                w.strip_prefix("addr=")
-                    .or(Some(w))
-                    .and_then(|w| w.parse().ok())
-            })
-            .unwrap_or_else(|| panic!("no address in: {line}"));
-        b.addr = addr;
-        b
-    }
-
-    /// The first log line, already seen or still to come, that contains `needle`.
-    fn wait_for_log(&mut self, needle: &str) -> String {
-        if let Some(line) = self.seen.iter().find(|l| l.contains(needle)) {
-            return line.clone();
-        }
-        let deadline = Instant::now() + Duration::from_secs(20);
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.logs.recv_timeout(left) {
-                Ok(line) => {
-                    self.seen.push(line.clone());
-                    if line.contains(needle) {
-                        return line;
-                    }
-                }
-                Err(_) => panic!("no log line with '{needle}' in {:#?}", self.seen),
-            }
-        }
-    }
-
-    fn get(&self, path: &str) -> reqwest::blocking::Response {
-        reqwest::blocking::get(format!("http://{}{path}", self.addr)).expect("GET")
-    }
-
-    fn terminate(&self) {
-        let status = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .expect("kill");
-        assert!(status.success());
-    }
-
-    fn wait_exit(&mut self, within: Duration) -> std::process::ExitStatus {
-        let deadline = Instant::now() + within;
-        loop {
-            if let Some(s) = self.child.try_wait().expect("try_wait") {
-                return s;
-            }
-            assert!(Instant::now() < deadline, "the server did not exit in time");
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-}
-
-impl Drop for Binary {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 #[test]
 fn sigterm_with_a_running_solve_exits_after_the_grace_period() {
@@ -220,6 +121,7 @@ fn a_bad_robot_file_stops_the_start_and_names_the_file() {
         }
         let out = Command::new(env!("CARGO_BIN_EXE_basplan"))
             .args(["serve", "--bind", "127.0.0.1:0", "--robots-dir"])
+            .env("BASPLAN_STORE", "memory")
             .arg(&dir)
             .output()
             .expect("runs");

@@ -7,9 +7,9 @@ use crate::http::extract::Body;
 use crate::http::extract::query;
 use crate::http::negotiate::Format;
 use crate::http::openapi::{JointTrajectoryErrors, ListErrors, PlanErrors, ReadPlanErrors};
-use crate::http::problem::{Problem, ProblemType};
+use crate::http::problem::Problem;
+use crate::http::store::PlanEntry;
 use crate::setpoints::{JointTrajectory, JointTrajectoryError, joint_trajectory};
-use crate::solve::Algorithm;
 use crate::task::PlanRequest;
 use crate::trajectory::{PlanBody, Trajectory};
 use crate::validation::Problems;
@@ -17,7 +17,7 @@ use axum::Json;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use std::sync::Arc;
 
 /// Plan a trajectory.
@@ -57,11 +57,13 @@ pub async fn create_plan(
                 ));
             }
             let traj = Arc::new(traj);
-            let id = store.insert(traj.clone());
-            (render(&traj, id.as_deref(), format), id)
+            // A plan the store cannot keep is a 503, never a 201 that is later missing.
+            match store.insert(traj.clone()) {
+                Ok(id) => Ok((render(&traj, id.as_deref(), format), id)),
+                Err(e) => Err(Problem::from(e)),
+            }
         })
-        .await
-        ?;
+        .await??;
     let mut resp = rendered?;
     if let Some(id) = id {
         *resp.status_mut() = StatusCode::CREATED;
@@ -70,23 +72,6 @@ pub async fn create_plan(
         }
     }
     Ok(resp)
-}
-
-/// One stored plan in the list.
-#[derive(Serialize, utoipa::ToSchema)]
-pub struct PlanEntry {
-    /// Plan id.
-    id: String,
-    /// Robot id.
-    robot: String,
-    /// Algorithm.
-    algorithm: Algorithm,
-    /// Samples.
-    samples: usize,
-    /// Duration (s).
-    duration: f64,
-    /// Largest position error (m).
-    max_error: f64,
 }
 
 /// List the stored plans, newest first.
@@ -100,21 +85,12 @@ pub struct PlanEntry {
     ),
     security((), ("bearer" = []))
 )]
-pub async fn list_plans(State(st): State<AppState>) -> Json<Vec<PlanEntry>> {
-    Json(
-        st.store
-            .list()
-            .into_iter()
-            .map(|(id, t)| PlanEntry {
-                id,
-                robot: t.robot().to_owned(),
-                algorithm: t.algorithm(),
-                samples: t.len(),
-                duration: t.t(t.len().saturating_sub(1)),
-                max_error: t.summary().max_error,
-            })
-            .collect(),
-    )
+pub async fn list_plans(State(st): State<AppState>) -> Result<Json<Vec<PlanEntry>>, Problem> {
+    let store = st.store.clone();
+    let list = tokio::task::spawn_blocking(move || store.list())
+        .await
+        .map_err(|e| Problem::internal(format!("the store read failed: {e}")))??;
+    Ok(Json(list))
 }
 
 /// Read a stored plan.
@@ -138,22 +114,11 @@ pub async fn get_plan(
     format: Format,
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
-    let traj = stored(&st, &id)?;
+    let traj = st.stored_plan(&id).await?;
     // Rendering a long plan takes a while; keep it off the runtime's threads.
     tokio::task::spawn_blocking(move || render(&traj, Some(&id), format))
         .await
         .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
-}
-
-/// The stored plan `id`, or a 404 that says why it may be gone.
-fn stored(st: &AppState, id: &str) -> Result<Arc<Trajectory>, Problem> {
-    st.store.get(id).ok_or_else(|| {
-        Problem::new(ProblemType::NotFound, format!(
-            "no stored plan has id '{id}'; plans are evicted oldest first past {} plans or {} bytes",
-            st.store.bounds().max_plans,
-            st.store.bounds().max_bytes
-        ))
-    })
 }
 
 /// Query parameters of `GET /v1/plans/{id}/joint_trajectory`.
@@ -195,7 +160,7 @@ pub async fn get_joint_trajectory(
         .interval
         .and_then(|v| p.number("/query/interval", v, 0.001, 10.0));
     p.finish()?;
-    let traj = stored(&st, &id)?;
+    let traj = st.stored_plan(&id).await?;
     tokio::task::spawn_blocking(move || {
         let message = joint_trajectory(&traj, interval).map_err(|e| match e {
             JointTrajectoryError::TooLong { .. } => {

@@ -66,7 +66,7 @@ pub async fn stream_plan(
     let last_event_id = headers.get("last-event-id").and_then(|v| v.to_str().ok());
     let options =
         query::<StreamQuery>(raw.as_deref())?.validate(&st.config.streams, last_event_id)?;
-    let traj = stored(&st, &id)?;
+    let traj = st.stored_plan(&id).await?;
     let grid = options.grid(traj.motion(), &st.config.streams)?;
     if options.after == Some(grid.last_seq()) {
         return Ok(StatusCode::NO_CONTENT.into_response());
@@ -177,7 +177,7 @@ pub async fn stream_plan_ws(
     upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> Result<Response, Problem> {
     let options = query::<StreamQuery>(raw.as_deref())?.validate(&st.config.streams, None)?;
-    let traj = stored(&st, &id)?;
+    let traj = st.stored_plan(&id).await?;
     let grid = options.grid(traj.motion(), &st.config.streams)?;
     let upgrade =
         upgrade.map_err(|r| Problem::new(ProblemType::WebsocketRequired, r.body_text()))?;
@@ -250,15 +250,6 @@ fn body_encoding(headers: &HeaderMap) -> Result<Encoding, Problem> {
         not_acceptable(
             accept,
             "streams are served as text/event-stream or application/x-ndjson",
-        )
-    })
-}
-
-fn stored(st: &AppState, id: &str) -> Result<Arc<Trajectory>, Problem> {
-    st.store.get(id).ok_or_else(|| {
-        Problem::new(
-            ProblemType::NotFound,
-            format!("no stored plan has id '{id}'"),
         )
     })
 }

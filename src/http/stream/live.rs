@@ -33,12 +33,17 @@ pub(crate) fn source(
                 move |joints, limit| {
                     let _ = feed_tx.send(Feed::Sample([joints, limit].concat()));
                 },
-                move |traj| {
-                    store.insert_as(id, Arc::new(traj));
-                },
+                move |traj| store.insert_as(id, Arc::new(traj)),
             )
             .await;
-        let _ = done_tx.send(Feed::Done(result.map_err(|e| Problem::from(e).detail)));
+        // A plan the store could not keep ends the stream with `abort` rather than `end`:
+        // the header named a plan that cannot be replayed or resumed.
+        let done = match result {
+            Ok(Ok(_)) => Ok(()),
+            Ok(Err(e)) => Err(Problem::from(e).detail),
+            Err(e) => Err(Problem::from(e).detail),
+        };
+        let _ = done_tx.send(Feed::Done(done));
     });
     Source::Live {
         samples: Box::new(samples),

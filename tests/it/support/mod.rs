@@ -3,8 +3,10 @@
 //! its API and its streams.
 
 pub mod api;
+pub mod binary;
 pub mod motion_oracle;
 pub mod oracle;
+pub mod pg_cluster;
 pub mod requests;
 pub mod server;
 pub mod stream_client;

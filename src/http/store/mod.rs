@@ -1,0 +1,298 @@
+//! The bounded plan store: in memory, durable in SQLite, or shared by replicas on
+//! PostgreSQL.
+//!
+//! Both keep the same rule. Plans are counted both by number and by the bytes their
+//! trajectories hold; when adding a plan would pass either bound, the oldest plans (by
+//! creation) are dropped first until it fits. A plan larger than the whole byte bound is
+//! not stored at all; its creator still gets it in the response, with a warning and no
+//! id. Reads do not refresh a plan's age: the rule is first in, first out, which a client
+//! can predict from the documented bounds alone.
+//!
+//! The SQLite store (`sqlite.rs`) commits each plan before its creator is answered, so
+//! that a plan answered `201` survives a crash and a restart, and re-applies the bounds
+//! when it opens. Every call blocks: handlers call it from a blocking thread (never from
+//! async code, where the PostgreSQL client's own runtime could not run).
+
+mod memory;
+mod postgresql;
+mod sqlite;
+
+use crate::Trajectory;
+use crate::solve::Algorithm;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+pub use memory::new_id;
+
+/// Bounds of the store.
+#[derive(Debug, Clone, Copy)]
+pub struct StoreBounds {
+    /// Most plans kept.
+    pub max_plans: usize,
+    /// Most trajectory bytes kept.
+    pub max_bytes: usize,
+}
+
+/// Where plans are kept: `memory`, `sqlite://PATH` or `postgres://…`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StoreUrl {
+    /// In this process only: lost when it stops.
+    Memory,
+    /// An SQLite database file, created with its directory if missing.
+    Sqlite(PathBuf),
+    /// A PostgreSQL database (a libpq-style URL), which several replicas may share.
+    Postgres(String),
+}
+
+impl std::str::FromStr for StoreUrl {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "memory" {
+            return Ok(StoreUrl::Memory);
+        }
+        if s.starts_with("postgres://") || s.starts_with("postgresql://") {
+            return Ok(StoreUrl::Postgres(s.to_owned()));
+        }
+        match s.strip_prefix("sqlite://") {
+            Some(path) if !path.is_empty() => Ok(StoreUrl::Sqlite(path.into())),
+            _ => Err(format!(
+                "'{s}' is not a plan store: use `memory`, `sqlite://PATH` or `postgres://…`"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for StoreUrl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StoreUrl::Memory => f.write_str("memory"),
+            StoreUrl::Sqlite(p) => write!(f, "sqlite://{}", p.display()),
+            StoreUrl::Postgres(url) => f.write_str(&postgresql::redacted(url)),
+        }
+    }
+}
+
+/// Why the store could not answer.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// The database refused or failed the operation.
+    #[error("the plan store {store} failed: {detail}")]
+    Database {
+        /// The store, as `--store` names it.
+        store: String,
+        /// What failed.
+        detail: String,
+    },
+    /// The database was written by a newer basplan.
+    #[error(
+        "the plan store {store} has schema version {found}, newer than this basplan's {known}; \
+         run the newer basplan, or point --store elsewhere"
+    )]
+    Newer {
+        /// The store, as `--store` names it.
+        store: String,
+        /// Its schema version.
+        found: i64,
+        /// The newest this build knows.
+        known: i64,
+    },
+}
+
+/// One stored plan as the list shows it.
+#[derive(Debug, Clone, serde::Serialize, utoipa::ToSchema)]
+pub struct PlanEntry {
+    /// Plan id.
+    pub id: String,
+    /// Robot id.
+    pub robot: String,
+    /// Algorithm.
+    pub algorithm: Algorithm,
+    /// Samples.
+    pub samples: usize,
+    /// Duration (s).
+    pub duration: f64,
+    /// Largest position error (m).
+    pub max_error: f64,
+}
+
+impl PlanEntry {
+    fn of(id: &str, t: &Trajectory) -> Self {
+        PlanEntry {
+            id: id.to_owned(),
+            robot: t.robot().to_owned(),
+            algorithm: t.algorithm(),
+            samples: t.len(),
+            duration: t.t(t.len().saturating_sub(1)),
+            max_error: t.summary().max_error,
+        }
+    }
+}
+
+enum Backend {
+    Memory(memory::Memory),
+    Sqlite(sqlite::Sqlite),
+    Postgres(postgresql::Postgres),
+}
+
+/// Stored plans by id.
+pub struct PlanStore {
+    bounds: StoreBounds,
+    backend: Backend,
+}
+
+impl PlanStore {
+    /// The store at `url`: opened, migrated to this build's schema, and within `bounds`.
+    pub fn open(url: &StoreUrl, bounds: StoreBounds) -> Result<Self, StoreError> {
+        let backend = match url {
+            StoreUrl::Memory => Backend::Memory(memory::Memory::default()),
+            StoreUrl::Sqlite(path) => Backend::Sqlite(sqlite::Sqlite::open(path, bounds)?),
+            // The client blocks on a runtime of its own, which cannot start on a thread
+            // inside another runtime (the server opens its store from async code).
+            StoreUrl::Postgres(url) => Backend::Postgres(
+                std::thread::scope(|s| s.spawn(|| postgresql::Postgres::open(url, bounds)).join())
+                    .map_err(|_| StoreError::Database {
+                        store: url.to_string(),
+                        detail: "opening the store panicked".into(),
+                    })??,
+            ),
+        };
+        Ok(Self { bounds, backend })
+    }
+
+    /// Stores a plan under a fresh id, evicting the oldest as needed; `None` when the
+    /// plan alone exceeds the byte bound (or the store holds no plans at all).
+    pub fn insert(&self, plan: Arc<Trajectory>) -> Result<Option<String>, StoreError> {
+        self.insert_as(new_id(), plan)
+    }
+
+    /// [`PlanStore::insert`] under an id handed out earlier by [`new_id`] (a stream names
+    /// its plan before the plan exists). Durable once this returns.
+    pub fn insert_as(
+        &self,
+        id: String,
+        plan: Arc<Trajectory>,
+    ) -> Result<Option<String>, StoreError> {
+        let size = plan.heap_bytes();
+        if size > self.bounds.max_bytes || self.bounds.max_plans == 0 {
+            return Ok(None);
+        }
+        match &self.backend {
+            Backend::Memory(m) => m.insert(&id, plan, size, self.bounds),
+            Backend::Sqlite(db) => db.insert(&id, &plan, size, self.bounds)?,
+            Backend::Postgres(db) => db.insert(&id, &plan, size, self.bounds)?,
+        }
+        Ok(Some(id))
+    }
+
+    /// A stored plan.
+    pub fn get(&self, id: &str) -> Result<Option<Arc<Trajectory>>, StoreError> {
+        match &self.backend {
+            Backend::Memory(m) => Ok(m.get(id)),
+            Backend::Sqlite(db) => Ok(db.get(id)?.map(Arc::new)),
+            Backend::Postgres(db) => Ok(db.get(id)?.map(Arc::new)),
+        }
+    }
+
+    /// The stored plans, newest first.
+    pub fn list(&self) -> Result<Vec<PlanEntry>, StoreError> {
+        match &self.backend {
+            Backend::Memory(m) => Ok(m
+                .list()
+                .iter()
+                .map(|(id, t)| PlanEntry::of(id, t))
+                .collect()),
+            Backend::Sqlite(db) => db.list(),
+            Backend::Postgres(db) => db.list(),
+        }
+    }
+
+    /// (plans, bytes) held now.
+    pub fn usage(&self) -> Result<(usize, usize), StoreError> {
+        match &self.backend {
+            Backend::Memory(m) => Ok(m.usage()),
+            Backend::Sqlite(db) => db.usage(),
+            Backend::Postgres(db) => db.usage(),
+        }
+    }
+
+    /// Whether the store answers now (for `/readyz`).
+    pub fn ping(&self) -> Result<(), StoreError> {
+        self.usage().map(|_| ())
+    }
+
+    /// The bounds.
+    pub fn bounds(&self) -> StoreBounds {
+        self.bounds
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Limits, PlanRequest, RobotLibrary};
+
+    fn plan() -> Arc<Trajectory> {
+        let request = PlanRequest::from_json(include_str!("../../../examples/iiwa7-line.json"))
+            .expect("request");
+        let library = RobotLibrary::built_in().expect("robots");
+        let task = request
+            .validate(&library, &Limits::default())
+            .expect("task");
+        Arc::new(crate::plan(&task, &std::sync::atomic::AtomicBool::new(false)).expect("plan"))
+    }
+
+    /// Both stores keep the same plans under the same bounds: the newest that fit, by
+    /// count and by bytes, and refuse a plan larger than the whole byte bound.
+    #[test]
+    fn memory_and_sqlite_evict_alike() {
+        let plan = plan();
+        let size = plan.heap_bytes();
+        let dir = std::env::temp_dir().join(format!("basplan-store-unit-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        for (plans, bytes) in [(3, usize::MAX), (10, 2 * size + size / 2)] {
+            let bounds = StoreBounds {
+                max_plans: plans,
+                max_bytes: bytes,
+            };
+            let url = StoreUrl::Sqlite(dir.join(format!("{plans}.sqlite3")));
+            let stores = [
+                PlanStore::open(&StoreUrl::Memory, bounds).expect("memory"),
+                PlanStore::open(&url, bounds).expect("sqlite"),
+            ];
+            let lists: Vec<Vec<String>> = stores
+                .iter()
+                .map(|store| {
+                    for k in 0..5 {
+                        let id = format!("plan-{k}");
+                        assert_eq!(
+                            store.insert_as(id.clone(), plan.clone()).expect("insert"),
+                            Some(id)
+                        );
+                    }
+                    store
+                        .list()
+                        .expect("list")
+                        .into_iter()
+                        .map(|e| e.id)
+                        .collect()
+                })
+                .collect();
+            let kept = plans.min(bytes / size);
+            let expected: Vec<String> = (5 - kept..5).rev().map(|k| format!("plan-{k}")).collect();
+            assert_eq!(lists[0], expected);
+            assert_eq!(lists[1], expected);
+            assert_eq!(stores[1].usage().expect("usage"), (kept, kept * size));
+            let back = stores[1].get("plan-4").expect("get").expect("stored");
+            assert_eq!(back.to_stored(), plan.to_stored());
+        }
+        let tiny = StoreBounds {
+            max_plans: 10,
+            max_bytes: size - 1,
+        };
+        let store =
+            PlanStore::open(&StoreUrl::Sqlite(dir.join("tiny.sqlite3")), tiny).expect("open");
+        assert_eq!(store.insert(plan).expect("insert"), None);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

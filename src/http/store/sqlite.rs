@@ -1,0 +1,233 @@
+//! The durable store: one SQLite database file, compiled into the binary (rusqlite's
+//! bundled SQLite), so no system library is needed.
+//!
+//! The file is in WAL mode with `synchronous = NORMAL`: a plan's commit is in the
+//! database's log before its creator is answered, so it survives the process being killed
+//! (SIGKILL, a crash, a redeploy); a power cut may lose the last commits before the log's
+//! next checkpoint. Schema migrations are numbered by SQLite's `user_version` and run at
+//! open, in order; a file with a newer version than this build knows is refused rather
+//! than guessed at.
+
+use super::{PlanEntry, StoreBounds, StoreError};
+use crate::Trajectory;
+use crate::solve::Algorithm;
+use crate::trajectory::STORED_FORMAT;
+use rusqlite::{Connection, OpenFlags, OptionalExtension, params};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The migrations, in order: entry `i` takes the schema from version `i` to `i + 1`.
+/// The trajectories sit in their own table: a row with a 50 kB blob fills its page, so
+/// counting, summing and listing over the plans' small columns would read every page of
+/// every plan (1 ms per insert at 1,000 plans) if they shared one.
+const MIGRATIONS: [&str; 1] = [r"
+    CREATE TABLE plans (
+        seq       INTEGER PRIMARY KEY AUTOINCREMENT,
+        id        TEXT    NOT NULL UNIQUE,
+        robot     TEXT    NOT NULL,
+        algorithm TEXT    NOT NULL,
+        samples   INTEGER NOT NULL,
+        duration  REAL    NOT NULL,
+        max_error REAL    NOT NULL,
+        bytes     INTEGER NOT NULL,
+        format    INTEGER NOT NULL
+    );
+    CREATE TABLE plan_data (
+        seq  INTEGER PRIMARY KEY,
+        data BLOB    NOT NULL
+    );
+"];
+
+/// The newest schema version this build knows.
+const VERSION: i64 = MIGRATIONS.len() as i64;
+
+/// An open database; one connection, used by one call at a time.
+pub(super) struct Sqlite {
+    path: PathBuf,
+    conn: Mutex<Connection>,
+}
+
+impl Sqlite {
+    /// Opens (creating it and its directory if need be) and migrates the database at
+    /// `path`, then evicts what is past `bounds` (they may be smaller than last run's).
+    pub(super) fn open(path: &Path, bounds: StoreBounds) -> Result<Self, StoreError> {
+        let store = format!("sqlite://{}", path.display());
+        let failed = |detail: String| StoreError::Database {
+            store: store.clone(),
+            detail,
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| failed(format!("cannot create {}: {e}", dir.display())))?;
+        }
+        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
+            | OpenFlags::SQLITE_OPEN_CREATE
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let mut conn =
+            Connection::open_with_flags(path, flags).map_err(|e| failed(e.to_string()))?;
+        let setup = |conn: &mut Connection| -> rusqlite::Result<i64> {
+            conn.busy_timeout(std::time::Duration::from_secs(5))?;
+            // Pages of 16 KiB hold a 50 kB trajectory in four pages rather than thirteen
+            // (it takes effect on a new file only, and before WAL mode is set).
+            conn.execute_batch("PRAGMA page_size = 16384;")?;
+            // The first read of the file: a file that is not a database fails here.
+            conn.query_row("PRAGMA journal_mode = WAL", [], |_| Ok(()))?;
+            conn.execute_batch("PRAGMA synchronous = NORMAL;")?;
+            conn.query_row("PRAGMA user_version", [], |r| r.get(0))
+        };
+        let found = setup(&mut conn).map_err(|e| failed(e.to_string()))?;
+        if found > VERSION {
+            return Err(StoreError::Newer {
+                store,
+                found,
+                known: VERSION,
+            });
+        }
+        let migrate = |conn: &mut Connection| -> rusqlite::Result<()> {
+            for (v, sql) in MIGRATIONS.iter().enumerate().skip(found.max(0) as usize) {
+                let tx = conn.transaction()?;
+                tx.execute_batch(sql)?;
+                tx.pragma_update(None, "user_version", v as i64 + 1)?;
+                tx.commit()?;
+            }
+            Ok(())
+        };
+        migrate(&mut conn).map_err(|e| failed(format!("migration failed: {e}")))?;
+        let db = Self {
+            path: path.to_owned(),
+            conn: Mutex::new(conn),
+        };
+        db.with(|conn| {
+            let tx = conn.transaction()?;
+            evict(&tx, bounds)?;
+            tx.commit()
+        })?;
+        Ok(db)
+    }
+
+    /// Runs `f` on the connection, naming the file in its error.
+    fn with<T>(
+        &self,
+        f: impl FnOnce(&mut Connection) -> rusqlite::Result<T>,
+    ) -> Result<T, StoreError> {
+        let failed = |detail: String| StoreError::Database {
+            store: format!("sqlite://{}", self.path.display()),
+            detail,
+        };
+        let mut conn = self
+            .conn
+            .lock()
+            .map_err(|_| failed("a store call panicked".into()))?;
+        f(&mut conn).map_err(|e| failed(e.to_string()))
+    }
+
+    /// Inserts the plan and evicts past the bounds, in one committed transaction.
+    pub(super) fn insert(
+        &self,
+        id: &str,
+        plan: &Trajectory,
+        size: usize,
+        bounds: StoreBounds,
+    ) -> Result<(), StoreError> {
+        let entry = PlanEntry::of(id, plan);
+        let data = plan.to_stored();
+        self.with(|conn| {
+            let tx = conn.transaction()?;
+            tx.execute(
+                "INSERT INTO plans (id, robot, algorithm, samples, duration, max_error, bytes, format)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                params![
+                    entry.id,
+                    entry.robot,
+                    entry.algorithm.name(),
+                    entry.samples as i64,
+                    entry.duration,
+                    entry.max_error,
+                    size as i64,
+                    STORED_FORMAT,
+                ],
+            )?;
+            tx.execute(
+                "INSERT INTO plan_data (seq, data) VALUES (?1, ?2)",
+                params![tx.last_insert_rowid(), data],
+            )?;
+            evict(&tx, bounds)?;
+            tx.commit()
+        })
+    }
+
+    pub(super) fn get(&self, id: &str) -> Result<Option<Trajectory>, StoreError> {
+        let row: Option<(u32, Vec<u8>)> = self.with(|conn| {
+            conn.prepare_cached(
+                "SELECT p.format, d.data FROM plans p JOIN plan_data d ON d.seq = p.seq WHERE p.id = ?1",
+            )?
+                .query_row([id], |r| Ok((r.get(0)?, r.get(1)?)))
+                .optional()
+        })?;
+        row.map(|(format, data)| {
+            Trajectory::from_stored(format, &data).map_err(|e| StoreError::Database {
+                store: format!("sqlite://{}", self.path.display()),
+                detail: format!("plan {id}: {e}"),
+            })
+        })
+        .transpose()
+    }
+
+    pub(super) fn list(&self) -> Result<Vec<PlanEntry>, StoreError> {
+        self.with(|conn| {
+            let mut q = conn.prepare_cached(
+                "SELECT id, robot, algorithm, samples, duration, max_error FROM plans ORDER BY seq DESC",
+            )?;
+            let rows = q.query_map([], |r| {
+                let name: String = r.get(2)?;
+                let algorithm = Algorithm::ALL.into_iter().find(|a| a.name() == name);
+                Ok(PlanEntry {
+                    id: r.get(0)?,
+                    robot: r.get(1)?,
+                    algorithm: algorithm.unwrap_or_default(),
+                    samples: r.get::<_, i64>(3)? as usize,
+                    duration: r.get(4)?,
+                    max_error: r.get(5)?,
+                })
+            })?;
+            rows.collect()
+        })
+    }
+
+    pub(super) fn usage(&self) -> Result<(usize, usize), StoreError> {
+        self.with(|conn| usage(conn))
+    }
+}
+
+/// (plans, bytes) in the database.
+fn usage(conn: &Connection) -> rusqlite::Result<(usize, usize)> {
+    conn.query_row(
+        "SELECT count(*), coalesce(sum(bytes), 0) FROM plans",
+        [],
+        |r| Ok((r.get::<_, i64>(0)? as usize, r.get::<_, i64>(1)? as usize)),
+    )
+}
+
+/// Deletes the oldest plans while the store is past either bound.
+fn evict(conn: &Connection, bounds: StoreBounds) -> rusqlite::Result<()> {
+    let (mut plans, mut bytes) = usage(conn)?;
+    let mut oldest = conn.prepare_cached("SELECT seq, bytes FROM plans ORDER BY seq LIMIT 64")?;
+    while plans > bounds.max_plans || bytes > bounds.max_bytes {
+        let batch: Vec<(i64, i64)> = oldest
+            .query_map([], |r| Ok((r.get(0)?, r.get(1)?)))?
+            .collect::<rusqlite::Result<_>>()?;
+        if batch.is_empty() {
+            break;
+        }
+        for (seq, size) in batch {
+            if plans <= bounds.max_plans && bytes <= bounds.max_bytes {
+                break;
+            }
+            conn.execute("DELETE FROM plans WHERE seq = ?1", [seq])?;
+            conn.execute("DELETE FROM plan_data WHERE seq = ?1", [seq])?;
+            plans -= 1;
+            bytes = bytes.saturating_sub(size as usize);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,97 @@
+//! A trajectory as a plan store keeps it: every column bit for bit, in postcard's compact
+//! binary form (a 151-sample 7-joint plan is about 40 kB), behind a format number so that
+//! a later encoding can still read what an earlier one wrote.
+
+use super::Trajectory;
+
+/// The encoding this build writes: format 1, postcard of [`Trajectory`]'s fields.
+pub const STORED_FORMAT: u32 = 1;
+
+/// Why stored bytes are not a trajectory.
+#[derive(Debug, thiserror::Error)]
+pub enum StoredError {
+    /// Written by another build's encoding.
+    #[error("stored plan format {0} is not one this build reads (it reads {STORED_FORMAT})")]
+    Format(u32),
+    /// Not postcard of a trajectory (truncated or damaged).
+    #[error("stored plan does not decode: {0}")]
+    Decode(#[from] postcard::Error),
+    /// Decodes, but its columns disagree in length.
+    #[error("stored plan is inconsistent: {0}")]
+    Inconsistent(&'static str),
+}
+
+impl Trajectory {
+    /// The trajectory in the store's encoding ([`STORED_FORMAT`]).
+    pub fn to_stored(&self) -> Vec<u8> {
+        // Encoding plain vectors, strings and numbers into memory cannot fail.
+        postcard::to_stdvec(self).unwrap_or_default()
+    }
+
+    /// Reads what [`Trajectory::to_stored`] wrote in `format`, checking that every column
+    /// has the length the others imply, so that a damaged row is an error here rather than
+    /// a panic in a stream later.
+    pub fn from_stored(format: u32, bytes: &[u8]) -> Result<Self, StoredError> {
+        if format != STORED_FORMAT {
+            return Err(StoredError::Format(format));
+        }
+        let t: Trajectory = postcard::from_bytes(bytes)?;
+        let n = t.error.len();
+        let cells = n * t.dof;
+        let checks = [
+            (t.joint_names.len() == t.dof, "joint names"),
+            (t.joint_units.len() == t.dof, "joint units"),
+            (t.joints.len() == cells, "joints"),
+            (t.state_q.len() == cells, "motion positions"),
+            (t.state_v.len() == cells, "motion velocities"),
+            (t.state_a.len() == cells, "motion accelerations"),
+            (t.velocity_limit.len() == cells, "velocity limits"),
+            (t.position.len() == n && t.target.len() == n, "positions"),
+            (t.flagged.len() == n, "flags"),
+            (t.motion.samples == n, "sample count"),
+            (t.motion.positions.len() == t.dof, "position limits"),
+            (t.motion.acceleration.len() == t.dof, "acceleration limits"),
+            (t.motion.jerk.len() == t.dof, "jerk limits"),
+        ];
+        match checks.iter().find(|(ok, _)| !ok) {
+            Some((_, what)) => Err(StoredError::Inconsistent(what)),
+            None => Ok(t),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Limits, PlanRequest, RobotLibrary};
+
+    fn planned() -> Trajectory {
+        let request = PlanRequest::from_json(include_str!("../../examples/iiwa7-line.json"))
+            .expect("request");
+        let library = RobotLibrary::built_in().expect("robots");
+        let task = request
+            .validate(&library, &Limits::default())
+            .expect("task");
+        crate::plan(&task, &std::sync::atomic::AtomicBool::new(false)).expect("plan")
+    }
+
+    #[test]
+    fn a_stored_plan_reads_back_bit_for_bit() {
+        let t = planned();
+        let back = Trajectory::from_stored(STORED_FORMAT, &t.to_stored()).expect("decode");
+        let json = |t: &Trajectory| serde_json::to_string(&t.body(None)).expect("json");
+        assert_eq!(json(&back), json(&t));
+        assert_eq!(back.state_q, t.state_q);
+        assert_eq!(back.motion, t.motion);
+    }
+
+    #[test]
+    fn damaged_bytes_are_an_error() {
+        let bytes = planned().to_stored();
+        assert!(Trajectory::from_stored(STORED_FORMAT, &bytes[..bytes.len() / 2]).is_err());
+        assert!(matches!(
+            Trajectory::from_stored(STORED_FORMAT + 1, &bytes),
+            Err(StoredError::Format(_))
+        ));
+    }
+}
