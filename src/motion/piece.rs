@@ -29,6 +29,32 @@ const STOP_SHARE: f64 = 0.5;
 /// A finite stand-in for an unbounded position limit (a continuous joint).
 const UNBOUNDED: f64 = 1e9;
 
+/// Per joint, the largest |acceleration| and |jerk| anywhere on a Ruckig profile (its
+/// phases are of constant jerk, so acceleration peaks at phase boundaries).
+fn profile_peaks(traj: &Trajectory<0>, dof: usize) -> Vec<(f64, f64)> {
+    let section = &traj.get_profiles()[0];
+    (0..dof)
+        .map(|i| {
+            let p = &section[i];
+            let mut a_max = p.a.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            let mut j_max = (0..7)
+                .filter(|&n| p.t[n] > 0.0)
+                .fold(0.0f64, |m, n| m.max(p.j[n].abs()));
+            for b in [&p.brake, &p.accel] {
+                if b.duration > 0.0 {
+                    for n in 0..2 {
+                        a_max = a_max.max(b.a[n].abs());
+                        if b.t[n] > 0.0 {
+                            j_max = j_max.max(b.j[n].abs());
+                        }
+                    }
+                }
+            }
+            (a_max, j_max)
+        })
+        .collect()
+}
+
 /// The shape of a piece.
 #[derive(Debug)]
 enum Shape {
@@ -88,37 +114,14 @@ impl Piece {
     /// Per joint, the largest |acceleration| and |jerk| anywhere on the piece's profile
     /// (its phases are of constant jerk, so acceleration peaks at phase boundaries).
     pub fn peaks(&self) -> Vec<(f64, f64)> {
-        let traj = match &self.shape {
-            Shape::Profile(t) => t,
-            Shape::Smooth(q) => {
-                return q
-                    .iter()
-                    .map(|q| (q.peak(2, self.settle), q.peak(3, self.settle)))
-                    .collect();
-            }
-            Shape::Hold(h) => return h.a.iter().map(|a| (a.abs(), 0.0)).collect(),
-        };
-        let section = &traj.get_profiles()[0];
-        (0..self.q.len())
-            .map(|i| {
-                let p = &section[i];
-                let mut a_max = p.a.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-                let mut j_max = (0..7)
-                    .filter(|&n| p.t[n] > 0.0)
-                    .fold(0.0f64, |m, n| m.max(p.j[n].abs()));
-                for b in [&p.brake, &p.accel] {
-                    if b.duration > 0.0 {
-                        for n in 0..2 {
-                            a_max = a_max.max(b.a[n].abs());
-                            if b.t[n] > 0.0 {
-                                j_max = j_max.max(b.j[n].abs());
-                            }
-                        }
-                    }
-                }
-                (a_max, j_max)
-            })
-            .collect()
+        match &self.shape {
+            Shape::Profile(t) => profile_peaks(t, self.q.len()),
+            Shape::Smooth(q) => q
+                .iter()
+                .map(|q| (q.peak(2, self.settle), q.peak(3, self.settle)))
+                .collect(),
+            Shape::Hold(h) => h.a.iter().map(|a| (a.abs(), 0.0)).collect(),
+        }
     }
 
     /// Whether no profile could be found and the piece holds its start state.
@@ -232,10 +235,24 @@ impl Pieces {
         t
     }
 
+    /// Ruckig's profile for the prepared input, if it finds one that keeps the limits it
+    /// was given. A profile past them (seen from a braking start, where a joint's jerk
+    /// came out 13% over) is refused like no profile, so that the next fallback runs and
+    /// no piece of the motion breaks a limit.
     fn calculate(&mut self) -> Option<Trajectory<0>> {
         let mut traj = Trajectory::new(Some(self.dof));
         match self.otg.calculate(&self.input, &mut traj) {
-            Ok(RuckigResult::Working | RuckigResult::Finished) => Some(traj),
+            Ok(RuckigResult::Working | RuckigResult::Finished) => {
+                let within =
+                    profile_peaks(&traj, self.dof)
+                        .into_iter()
+                        .enumerate()
+                        .all(|(i, (a, j))| {
+                            a <= self.input.max_acceleration[i] * (1.0 + MARGIN / 2.0)
+                                && j <= self.input.max_jerk[i] * (1.0 + MARGIN / 2.0)
+                        });
+                within.then_some(traj)
+            }
             _ => None,
         }
     }
@@ -379,10 +396,14 @@ fn smooth(
                 (aim.q[i], aim.v[i], aim.a[i]),
                 ts,
             );
-            // Cheapest first: jerk is a quadratic, acceleration a cubic.
+            // Cheapest first: jerk is a quadratic, acceleration a cubic. A piece may keep
+            // the acceleration it starts with (the previous piece kept the limit to reach
+            // it), so a stop from a joint at its limit is not refused for starting there.
             let acceleration = q.peak(2, ts);
-            let moves = q.peak(3, ts) <= spec.jerk[i] * share * (1.0 - MARGIN)
-                && acceleration <= spec.acceleration[i] * share * (1.0 - MARGIN);
+            let a_allowed = (spec.acceleration[i] * share * (1.0 - MARGIN))
+                .max(from.a[i].abs().min(spec.acceleration[i] * (1.0 - MARGIN)));
+            let moves =
+                q.peak(3, ts) <= spec.jerk[i] * share * (1.0 - MARGIN) && acceleration <= a_allowed;
             if !moves {
                 return None;
             }
