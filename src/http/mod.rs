@@ -157,14 +157,24 @@ impl AppState {
         })
     }
 
-    /// The stored plan `id`, or a 404 that says why it may be gone. Read on a blocking
-    /// thread: a durable store reads its database file.
-    async fn stored_plan(&self, id: &str) -> Result<Arc<crate::Trajectory>, problem::Problem> {
+    /// Runs a store call on a blocking thread (a durable store reads and writes its
+    /// database, and the PostgreSQL client cannot run inside the runtime); a failed store
+    /// is a 503.
+    async fn store_call<T: Send + 'static>(
+        &self,
+        call: impl FnOnce(&store::PlanStore) -> Result<T, store::StoreError> + Send + 'static,
+    ) -> Result<T, problem::Problem> {
         let store = self.store.clone();
-        let key = id.to_owned();
-        let found = tokio::task::spawn_blocking(move || store.get(&key))
+        tokio::task::spawn_blocking(move || call(&store))
             .await
-            .map_err(|e| problem::Problem::internal(format!("the store read failed: {e}")))??;
+            .map_err(|e| problem::Problem::internal(format!("the store call failed: {e}")))?
+            .map_err(problem::Problem::from)
+    }
+
+    /// The stored plan `id`, or a 404 that says why it may be gone.
+    async fn stored_plan(&self, id: &str) -> Result<Arc<crate::Trajectory>, problem::Problem> {
+        let key = id.to_owned();
+        let found = self.store_call(move |s| s.get(&key)).await?;
         found.ok_or_else(|| {
             let b = self.store.bounds();
             problem::Problem::new(

@@ -37,10 +37,7 @@ pub async fn readyz(State(st): State<AppState>) -> Result<Json<Status>, Problem>
         return Err(shutting_down());
     }
     // A store that does not answer would turn every plan into a 503: not ready.
-    let store = st.store.clone();
-    tokio::task::spawn_blocking(move || store.ping())
-        .await
-        .map_err(|e| Problem::internal(format!("the store check failed: {e}")))??;
+    st.store_call(|s| s.ping()).await?;
     if !st.pool.has_capacity() {
         return Err(Problem::new(
             ProblemType::Busy,
@@ -57,12 +54,7 @@ pub async fn readyz(State(st): State<AppState>) -> Result<Json<Status>, Problem>
     security((), ("bearer" = [])),
     responses((status = 200, description = "Metrics", body = String, content_type = "text/plain; version=0.0.4"), ListErrors))]
 pub async fn metrics(State(st): State<AppState>) -> Response {
-    let store = st.store.clone();
-    let usage = tokio::task::spawn_blocking(move || store.usage())
-        .await
-        .ok()
-        .and_then(Result::ok)
-        .unwrap_or_default();
+    let usage = st.store_call(|s| s.usage()).await.unwrap_or_default();
     (
         [(
             header::CONTENT_TYPE,

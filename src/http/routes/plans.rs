@@ -58,10 +58,10 @@ pub async fn create_plan(
             }
             let traj = Arc::new(traj);
             // A plan the store cannot keep is a 503, never a 201 that is later missing.
-            match store.insert(traj.clone()) {
-                Ok(id) => Ok((render(&traj, id.as_deref(), format), id)),
-                Err(e) => Err(Problem::from(e)),
-            }
+            store
+                .insert(traj.clone())
+                .map(|id| (render(&traj, id.as_deref(), format), id))
+                .map_err(Problem::from)
         })
         .await??;
     let mut resp = rendered?;
@@ -86,11 +86,7 @@ pub async fn create_plan(
     security((), ("bearer" = []))
 )]
 pub async fn list_plans(State(st): State<AppState>) -> Result<Json<Vec<PlanEntry>>, Problem> {
-    let store = st.store.clone();
-    let list = tokio::task::spawn_blocking(move || store.list())
-        .await
-        .map_err(|e| Problem::internal(format!("the store read failed: {e}")))??;
-    Ok(Json(list))
+    Ok(Json(st.store_call(|s| s.list()).await?))
 }
 
 /// Read a stored plan.

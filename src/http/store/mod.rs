@@ -116,6 +116,14 @@ pub struct PlanEntry {
     pub max_error: f64,
 }
 
+/// An algorithm by the name a durable store wrote (`Algorithm::name`).
+fn algorithm_named(name: &str) -> Algorithm {
+    Algorithm::ALL
+        .into_iter()
+        .find(|a| a.name() == name)
+        .unwrap_or_default()
+}
+
 impl PlanEntry {
     fn of(id: &str, t: &Trajectory) -> Self {
         PlanEntry {

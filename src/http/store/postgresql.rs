@@ -8,9 +8,8 @@
 //! scoped advisory lock, so that replicas inserting at once keep the bounds exactly.
 //! The schema version is the one row of `basplan_schema`.
 
-use super::{PlanEntry, StoreBounds, StoreError};
+use super::{PlanEntry, StoreBounds, StoreError, algorithm_named};
 use crate::Trajectory;
-use crate::solve::Algorithm;
 use crate::trajectory::STORED_FORMAT;
 use postgres::{Client, GenericClient, NoTls};
 use std::sync::Mutex;
@@ -193,10 +192,7 @@ impl Postgres {
                 PlanEntry {
                     id: r.get(0),
                     robot: r.get(1),
-                    algorithm: Algorithm::ALL
-                        .into_iter()
-                        .find(|a| a.name() == name)
-                        .unwrap_or_default(),
+                    algorithm: algorithm_named(&name),
                     samples: r.get::<_, i64>(3) as usize,
                     duration: r.get(4),
                     max_error: r.get(5),

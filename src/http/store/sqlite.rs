@@ -8,9 +8,8 @@
 //! open, in order; a file with a newer version than this build knows is refused rather
 //! than guessed at.
 
-use super::{PlanEntry, StoreBounds, StoreError};
+use super::{PlanEntry, StoreBounds, StoreError, algorithm_named};
 use crate::Trajectory;
-use crate::solve::Algorithm;
 use crate::trajectory::STORED_FORMAT;
 use rusqlite::{Connection, OpenFlags, OptionalExtension, params};
 use std::path::{Path, PathBuf};
@@ -180,11 +179,10 @@ impl Sqlite {
             )?;
             let rows = q.query_map([], |r| {
                 let name: String = r.get(2)?;
-                let algorithm = Algorithm::ALL.into_iter().find(|a| a.name() == name);
                 Ok(PlanEntry {
                     id: r.get(0)?,
                     robot: r.get(1)?,
-                    algorithm: algorithm.unwrap_or_default(),
+                    algorithm: algorithm_named(&name),
                     samples: r.get::<_, i64>(3)? as usize,
                     duration: r.get(4)?,
                     max_error: r.get(5)?,
