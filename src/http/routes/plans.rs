@@ -8,7 +8,7 @@ use crate::http::extract::query;
 use crate::http::negotiate::Format;
 use crate::http::openapi::{JointTrajectoryErrors, ListErrors, PlanErrors, ReadPlanErrors};
 use crate::http::problem::Problem;
-use crate::http::store::PlanEntry;
+use crate::http::store::{PlanEntry, new_id};
 use crate::setpoints::{JointTrajectory, JointTrajectoryError, joint_trajectory};
 use crate::task::PlanRequest;
 use crate::trajectory::{PlanBody, Trajectory};
@@ -46,7 +46,7 @@ pub async fn create_plan(
 ) -> Result<Response, Problem> {
     let task = st.task(request).await??;
     let store = st.store.clone();
-    let (rendered, id) = st
+    let (rendered, stored) = st
         .pool
         .solve(task, move |mut traj| {
             let size = traj.heap_bytes();
@@ -57,15 +57,22 @@ pub async fn create_plan(
                 ));
             }
             let traj = Arc::new(traj);
-            // A plan the store cannot keep is a 503, never a 201 that is later missing.
-            store
-                .insert(traj.clone())
-                .map(|id| (render(&traj, id.as_deref(), format), id))
-                .map_err(Problem::from)
+            // The write runs beside the rendering (a durable store spends much of it in
+            // the kernel); the answer waits for both.
+            let id = store.keeps(&traj).then(new_id);
+            let write = id.clone().map(|id| {
+                let traj = traj.clone();
+                tokio::task::spawn_blocking(move || store.insert_as(id, traj))
+            });
+            (render(&traj, id.as_deref(), format), id.zip(write))
         })
-        .await??;
+        .await?;
     let mut resp = rendered?;
-    if let Some(id) = id {
+    if let Some((id, write)) = stored {
+        // A plan the store cannot keep is a 503, never a 201 that is later missing.
+        write
+            .await
+            .map_err(|e| Problem::internal(format!("the store call failed: {e}")))??;
         *resp.status_mut() = StatusCode::CREATED;
         if let Ok(v) = HeaderValue::from_str(&format!("/v1/plans/{id}")) {
             resp.headers_mut().insert(header::LOCATION, v);

@@ -168,29 +168,30 @@ impl PlanStore {
         Ok(Self { bounds, backend })
     }
 
-    /// Stores a plan under a fresh id, evicting the oldest as needed; `None` when the
-    /// plan alone exceeds the byte bound (or the store holds no plans at all).
-    pub fn insert(&self, plan: Arc<Trajectory>) -> Result<Option<String>, StoreError> {
-        self.insert_as(new_id(), plan)
-    }
-
-    /// [`PlanStore::insert`] under an id handed out earlier by [`new_id`] (a stream names
-    /// its plan before the plan exists). Durable once this returns.
+    /// Stores a plan under `id` (from [`new_id`]: a stream names its plan before the plan
+    /// exists), evicting the oldest as needed; `None` when the store does not
+    /// [keep](PlanStore::keeps) it. Durable once this returns.
     pub fn insert_as(
         &self,
         id: String,
         plan: Arc<Trajectory>,
     ) -> Result<Option<String>, StoreError> {
-        let size = plan.heap_bytes();
-        if size > self.bounds.max_bytes || self.bounds.max_plans == 0 {
+        if !self.keeps(&plan) {
             return Ok(None);
         }
+        let size = plan.heap_bytes();
         match &self.backend {
             Backend::Memory(m) => m.insert(&id, plan, size, self.bounds),
             Backend::Sqlite(db) => db.insert(&id, &plan, size, self.bounds)?,
             Backend::Postgres(db) => db.insert(&id, &plan, size, self.bounds)?,
         }
         Ok(Some(id))
+    }
+
+    /// Whether [`PlanStore::insert_as`] would keep `plan`: it fits the byte bound alone, and
+    /// the store keeps plans at all.
+    pub fn keeps(&self, plan: &Trajectory) -> bool {
+        plan.heap_bytes() <= self.bounds.max_bytes && self.bounds.max_plans > 0
     }
 
     /// A stored plan.
@@ -300,7 +301,8 @@ mod tests {
         };
         let store =
             PlanStore::open(&StoreUrl::Sqlite(dir.join("tiny.sqlite3")), tiny).expect("open");
-        assert_eq!(store.insert(plan).expect("insert"), None);
+        assert!(!store.keeps(&plan));
+        assert_eq!(store.insert_as(new_id(), plan).expect("insert"), None);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

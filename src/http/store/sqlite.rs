@@ -4,7 +4,8 @@
 //! The file is in WAL mode with `synchronous = NORMAL`: a plan's commit is in the
 //! database's log before its creator is answered, so it survives the process being killed
 //! (SIGKILL, a crash, a redeploy); a power cut may lose the last commits before the log's
-//! next checkpoint. Schema migrations are numbered by SQLite's `user_version` and run at
+//! next checkpoint. Checkpoints (copying the log into the database, with its fsyncs) run
+//! on a thread of their own, so that no request waits for one. Schema migrations are numbered by SQLite's `user_version` and run at
 //! open, in order; a file with a newer version than this build knows is refused rather
 //! than guessed at.
 
@@ -14,6 +15,9 @@ use crate::trajectory::STORED_FORMAT;
 use rusqlite::{Connection, OpenFlags, OptionalExtension, params};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
+use std::time::Duration;
 
 /// The migrations, in order: entry `i` takes the schema from version `i` to `i + 1`.
 /// The trajectories sit in their own table: a row with a 50 kB blob fills its page, so
@@ -40,10 +44,16 @@ const MIGRATIONS: [&str; 1] = [r"
 /// The newest schema version this build knows.
 const VERSION: i64 = MIGRATIONS.len() as i64;
 
-/// An open database; one connection, used by one call at a time.
+/// Least time between two checkpoints: under load the log then holds up to this many
+/// commits (a few MB), each checkpoint copies them together, and the fsyncs stay few.
+const CHECKPOINT_PAUSE: Duration = Duration::from_millis(100);
+
+/// An open database; one connection, used by one call at a time, and the thread that
+/// checkpoints its log.
 pub(super) struct Sqlite {
     path: PathBuf,
     conn: Mutex<Connection>,
+    checkpoints: Checkpoints,
 }
 
 impl Sqlite {
@@ -65,13 +75,15 @@ impl Sqlite {
         let mut conn =
             Connection::open_with_flags(path, flags).map_err(|e| failed(e.to_string()))?;
         let setup = |conn: &mut Connection| -> rusqlite::Result<i64> {
-            conn.busy_timeout(std::time::Duration::from_secs(5))?;
-            // Pages of 16 KiB hold a 50 kB trajectory in four pages rather than thirteen
-            // (it takes effect on a new file only, and before WAL mode is set).
-            conn.execute_batch("PRAGMA page_size = 16384;")?;
+            conn.busy_timeout(Duration::from_secs(5))?;
+            // Small pages (SQLite's default): a commit logs every page it touches, about
+            // ten besides the trajectory's own, so larger pages multiply the bytes written
+            // (each small change is a whole page in the log). A new file only.
+            conn.execute_batch("PRAGMA page_size = 4096;")?;
             // The first read of the file: a file that is not a database fails here.
             conn.query_row("PRAGMA journal_mode = WAL", [], |_| Ok(()))?;
-            conn.execute_batch("PRAGMA synchronous = NORMAL;")?;
+            // Commits never checkpoint: [`Checkpoints`] does, off the request's thread.
+            conn.execute_batch("PRAGMA synchronous = NORMAL; PRAGMA wal_autocheckpoint = 0;")?;
             conn.query_row("PRAGMA user_version", [], |r| r.get(0))
         };
         let found = setup(&mut conn).map_err(|e| failed(e.to_string()))?;
@@ -92,9 +104,11 @@ impl Sqlite {
             Ok(())
         };
         migrate(&mut conn).map_err(|e| failed(format!("migration failed: {e}")))?;
+        let checkpoints = Checkpoints::start(path, flags).map_err(failed)?;
         let db = Self {
             path: path.to_owned(),
             conn: Mutex::new(conn),
+            checkpoints,
         };
         db.with(|conn| {
             let tx = conn.transaction()?;
@@ -152,7 +166,9 @@ impl Sqlite {
             )?;
             evict(&tx, bounds)?;
             tx.commit()
-        })
+        })?;
+        self.checkpoints.nudge();
+        Ok(())
     }
 
     pub(super) fn get(&self, id: &str) -> Result<Option<Trajectory>, StoreError> {
@@ -194,6 +210,59 @@ impl Sqlite {
 
     pub(super) fn usage(&self) -> Result<(usize, usize), StoreError> {
         self.with(|conn| usage(conn))
+    }
+}
+
+/// The checkpointing thread, on a connection of its own. A passive checkpoint copies what
+/// the log holds into the database without blocking the writer; once it has copied all
+/// of it, the next commit starts the log from its beginning again, so the log stays the
+/// size of what arrives between two checkpoints.
+struct Checkpoints {
+    nudge: Option<SyncSender<()>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Checkpoints {
+    fn start(path: &Path, flags: OpenFlags) -> Result<Self, String> {
+        let conn = Connection::open_with_flags(path, flags).map_err(|e| e.to_string())?;
+        conn.busy_timeout(Duration::from_secs(5))
+            .map_err(|e| e.to_string())?;
+        let (nudge, nudged) = sync_channel(1);
+        let thread = std::thread::Builder::new()
+            .name("sqlite-checkpoint".into())
+            .spawn(move || checkpoint_while_nudged(&conn, &nudged))
+            .map_err(|e| format!("cannot start the checkpoint thread: {e}"))?;
+        Ok(Self {
+            nudge: Some(nudge),
+            thread: Some(thread),
+        })
+    }
+
+    /// Asks for a checkpoint after a commit; nudges while one is pending fold into it.
+    fn nudge(&self) {
+        if let Some(n) = &self.nudge {
+            let _ = n.try_send(());
+        }
+    }
+}
+
+/// Checkpoints once per nudge, at most once per [`CHECKPOINT_PAUSE`], until the store is
+/// dropped; the last connection to close checkpoints what is left.
+fn checkpoint_while_nudged(conn: &Connection, nudged: &Receiver<()>) {
+    while nudged.recv().is_ok() {
+        // A failed checkpoint loses nothing (the log still holds every commit); the next
+        // nudge tries again.
+        let _ = conn.query_row("PRAGMA wal_checkpoint(PASSIVE)", [], |_| Ok(()));
+        std::thread::sleep(CHECKPOINT_PAUSE);
+    }
+}
+
+impl Drop for Checkpoints {
+    fn drop(&mut self) {
+        self.nudge = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
     }
 }
 
