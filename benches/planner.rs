@@ -8,9 +8,17 @@
 //!   show memory grows linearly with the sample count;
 //! * the cost of a URDF robot: the iiwa 7 imported from `tests/data/kuka-iiwa7-r800.urdf`
 //!   (a general serial chain) against the same arm's standard-DH built-in, per forward
-//!   kinematics call and per whole plan, alternating in one process.
+//!   kinematics call and per whole plan, alternating in one process;
+//! * the references (`support/reference.rs`) on the same circle, alternating with basplan
+//!   over 31 rounds: the `k` crate's Jacobian IK, a minimal DLS, and forward kinematics
+//!   of a minimal chain of 3×3 rotations and of `k`, with each ratio. basplan's times
+//!   there are its plans' own `solve_ms`: the IK work the references do, without the
+//!   executable-motion stage they do not have.
 
 #![allow(unsafe_code)] // the counting allocator below must implement GlobalAlloc
+
+#[path = "support/reference.rs"]
+mod reference;
 
 use basplan::{Limits, PlanRequest, RobotLibrary, Task};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -195,7 +203,107 @@ fn memory_report() {
     }
 }
 
+/// Median wall time (ms) of `f` over the rounds already run, with `f`'s own answer.
+fn timed<T>(out: &mut Vec<f64>, f: impl FnOnce() -> T) -> T {
+    let start = Instant::now();
+    let r = f();
+    out.push(start.elapsed().as_secs_f64() * 1e3);
+    r
+}
+
+/// Nanoseconds per call of a position routine over `calls` calls.
+fn fk_ns_of(calls: usize, position: impl Fn(&[f64]) -> nalgebra::Vector3<f64>) -> f64 {
+    let mut q = [0.1, 0.5, -0.3, -1.2, 0.4, 0.9, 0.2];
+    let start = Instant::now();
+    for _ in 0..calls {
+        q[0] += 1e-9;
+        black_box(position(black_box(&q)));
+    }
+    start.elapsed().as_secs_f64() * 1e9 / calls as f64
+}
+
+/// basplan against the references on paper case 2, alternating over 31 rounds.
+fn references_report() {
+    let urdf_path = format!(
+        "{}/tests/data/kuka-iiwa7-r800.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let urdf = std::fs::read_to_string(&urdf_path).expect("test URDF");
+    let minimal = reference::MinimalChain::from_urdf(&urdf, "joint_ee");
+    // Full Gauss–Newton steps: the stronger reference (k's default halves every step).
+    let karm = reference::KArm::new(&urdf_path, "joint_ee", 1e-5, 1.0, 100);
+    let karm_default = reference::KArm::new(&urdf_path, "joint_ee", 1e-5, 0.5, 100);
+    let (bas, dls) = (bas_task(), dls_task());
+    let n = bas.samples();
+    let settle = (n - 1) / 5;
+    let targets: Vec<_> = (0..n).map(|k| bas.target(k)).collect();
+    let start = plan(&bas).joints(0).to_vec();
+    let chain = bas.robot().chain();
+    // The three chains are one arm: the URDF's flange is the built-in's DH flange.
+    for q in [start.clone(), vec![0.1, 0.5, -0.3, -1.2, 0.4, 0.9, 0.2]] {
+        let p = chain.position(&q);
+        assert!((p - minimal.position(&q)).norm() < 1e-12, "minimal chain");
+        assert!((p - karm.position(&q)).norm() < 1e-12, "k's chain");
+    }
+    let rounds = 31;
+    let (mut tb, mut tk, mut td, mut tm) = (vec![], vec![], vec![], vec![]);
+    let (mut tk_default, mut ek_default) = (vec![], 0.0);
+    let (mut fb, mut fm, mut fk) = (vec![], vec![], vec![]);
+    let (mut eb, mut flagged, mut ek, mut kfail, mut ed, mut em) = (vec![], 0, 0.0, 0, 0.0, 0.0);
+    let tolerance = 1e-5 * 0.01;
+    let fk_calls = 200_000;
+    for round in 0..rounds {
+        let r = plan(&bas.with_seed(round));
+        tb.push(r.summary().solve_ms);
+        eb.push(r.summary().steady_state.max_error);
+        flagged += r.summary().flagged_samples;
+        (ek, kfail) = timed(&mut tk, || karm.circle(&targets, &start, settle));
+        (ek_default, _) = timed(&mut tk_default, || {
+            karm_default.circle(&targets, &start, settle)
+        });
+        let r = plan(&dls);
+        td.push(r.summary().solve_ms);
+        ed = r.summary().steady_state.max_error;
+        em = timed(&mut tm, || {
+            reference::minimal_dls(&minimal, &targets, &start, (0.01, 20, tolerance), settle)
+        });
+        fb.push(fk_ns_of(fk_calls, |q: &[f64]| chain.position(q)));
+        fm.push(fk_ns_of(fk_calls, |q: &[f64]| minimal.position(q)));
+        fk.push(fk_ns_of(fk_calls / 10, |q: &[f64]| karm.position(q)));
+    }
+    let (tb, tk, td, tm) = (median(tb), median(tk), median(td), median(tm));
+    let (fb, fm, fk) = (median(fb), median(fm), median(fk));
+    println!(
+        "== references on paper case 2 ({n} samples), {rounds} alternating rounds, medians =="
+    );
+    println!(
+        "BAS 1e-5 band   {tb:.3} ms (solve; the executable motion apart)  steady max error median {:.2e} m (worst {:.2e}), {flagged} flagged over {rounds} seeds",
+        median(eb.clone()),
+        eb.iter().copied().fold(0.0, f64::max)
+    );
+    println!(
+        "k JacobianIk    {tk:.3} ms (full steps)  steady max error {ek:.2e} m, {kfail} samples not converged"
+    );
+    let tk_default = median(tk_default);
+    println!(
+        "k, step 0.5     {tk_default:.3} ms  steady max error {ek_default:.2e} m (k's default multiplier)"
+    );
+    println!(
+        "BAS / k         {:.2} (k's default multiplier: {:.2})",
+        tb / tk,
+        tb / tk_default
+    );
+    println!("DLS             {td:.3} ms (solve)  steady max error {ed:.2e} m");
+    println!("minimal DLS     {tm:.3} ms  steady max error {em:.2e} m");
+    println!("DLS / minimal   {:.2}", td / tm);
+    println!(
+        "FK position     basplan {fb:.1} ns  minimal chain {fm:.1} ns  k {fk:.1} ns  basplan / minimal {:.2}",
+        fb / fm
+    );
+}
+
 fn benches(c: &mut Criterion) {
+    references_report();
     side_by_side_report();
     memory_report();
     urdf_report();

@@ -68,6 +68,8 @@ pub fn plan_with(
     let mut lower = vec![0.0; dof];
     let mut upper = vec![0.0; dof];
     let mut current = task.initial_joints.clone();
+    // The joints of the last two samples, copied out of the trajectory being pushed to.
+    let (mut theta, mut prev) = (vec![0.0; dof], vec![0.0; dof]);
     let mut counters = Counters::default();
     let mut capped_from = None;
     let bound_acceleration = task.law.bounds_sample_acceleration();
@@ -92,7 +94,9 @@ pub fn plan_with(
         }
         let t_k = task.time(k);
         task.velocity.limits_at(t_k, &mut limit);
-        let prev = (k > 0).then(|| traj.joints(k - 1).to_vec());
+        if k > 0 {
+            prev.copy_from_slice(traj.joints(k - 1));
+        }
         // The plan starts at rest: before sample 0 the joints stood at sample 0.
         let before = |back: usize, i: usize| traj.joints(k.saturating_sub(back))[i];
         for i in 0..dof {
@@ -116,11 +120,11 @@ pub fn plan_with(
         if bound_acceleration {
             objective = objective.in_task_directions();
         }
-        let theta = traj.joints(k).to_vec();
+        theta.copy_from_slice(traj.joints(k));
         let found = search.sample(
             &mut objective,
             &theta,
-            prev.as_deref(),
+            (k > 0).then_some(prev.as_slice()),
             previous_fitness,
             &mut current,
             cancel,
