@@ -18,12 +18,24 @@
 use super::quintic::Quintic;
 use super::{MotionSpec, SampleSource, State};
 use rsruckig::prelude::{
-    ControlInterface, DataArrayOrVec, InputParameter, Ruckig, RuckigResult, ThrowErrorHandler,
-    Trajectory,
+    ControlInterface, DataArrayOrVec, InputParameter, Ruckig, RuckigResult, Synchronization,
+    ThrowErrorHandler, Trajectory,
 };
 
 /// Relative margin inside every velocity, acceleration and jerk limit for Ruckig.
 pub const MARGIN: f64 = 1e-4;
+/// What Ruckig is asked for a profile to rest, in turn, until its profile keeps the real
+/// limits: joints brought to rest together or each on its own (a stop needs no common
+/// timing; a joint all but at rest already is where Ruckig's synchronised profile broke
+/// the jerk limit), at a share of the acceleration and jerk limits. A stop at 70% of
+/// them takes about 1.4 times as long, inside the stop's 1.5-fold allowance
+/// ([`super::stop_duration`]).
+const REST_RETRY: [(Synchronization, f64); 4] = [
+    (Synchronization::Time, 1.0),
+    (Synchronization::None, 1.0),
+    (Synchronization::None, 0.85),
+    (Synchronization::None, 0.7),
+];
 /// The share of the acceleration and jerk limits a smooth stop keeps to.
 const STOP_SHARE: f64 = 0.5;
 /// A finite stand-in for an unbounded position limit (a continuous joint).
@@ -162,6 +174,9 @@ impl Piece {
 pub(crate) struct Pieces {
     otg: Ruckig<0, ThrowErrorHandler>,
     input: InputParameter<0>,
+    /// Per joint, the acceleration and jerk limits of the prepared calculation: what a
+    /// profile must keep, whatever limits Ruckig itself was given.
+    limits: Vec<(f64, f64)>,
     dof: usize,
 }
 
@@ -184,6 +199,7 @@ impl Pieces {
         Self {
             otg: Ruckig::new(Some(dof), 0.001),
             input: InputParameter::new(Some(dof)),
+            limits: vec![(0.0, 0.0); dof],
             dof,
         }
     }
@@ -200,6 +216,7 @@ impl Pieces {
             inp.max_velocity[i] = max_velocity[i];
             inp.max_acceleration[i] = spec.acceleration[i] * (1.0 - MARGIN);
             inp.max_jerk[i] = spec.jerk[i] * (1.0 - MARGIN);
+            self.limits[i] = (inp.max_acceleration[i], inp.max_jerk[i]);
             lo[i] = spec.positions[i].min.max(-UNBOUNDED);
             hi[i] = spec.positions[i].max.min(UNBOUNDED);
         }
@@ -221,8 +238,11 @@ impl Pieces {
     }
 
     /// A profile to zero velocity and acceleration (velocity interface), taking at least
-    /// `duration`.
-    fn rest_profile(&mut self, duration: Option<f64>) -> Option<Trajectory<0>> {
+    /// `duration` and at most `within`. When Ruckig's profile at the limits breaks them
+    /// (seen from a braking start: a joint's jerk 13% over), it is asked again with its
+    /// acceleration and jerk limits lowered by [`REST_RETRY`]: a gentler stop, longer by
+    /// about the same share, checked against the real limits all the same.
+    fn rest_profile(&mut self, duration: Option<f64>, within: f64) -> Option<Trajectory<0>> {
         let inp = &mut self.input;
         inp.control_interface = ControlInterface::Velocity;
         inp.minimum_duration = duration;
@@ -230,27 +250,41 @@ impl Pieces {
             inp.target_velocity[i] = 0.0;
             inp.target_acceleration[i] = 0.0;
         }
-        let t = self.calculate();
+        let mut found = None;
+        for (synchronization, share) in REST_RETRY {
+            self.input.synchronization = synchronization;
+            for (i, &(a, j)) in self.limits.iter().enumerate() {
+                self.input.max_acceleration[i] = a * share;
+                self.input.max_jerk[i] = j * share;
+            }
+            found = self.calculate().filter(|t| t.get_duration() <= within);
+            if found.is_some() {
+                break;
+            }
+        }
+        self.input.synchronization = Synchronization::Time;
+        for (i, &(a, j)) in self.limits.iter().enumerate() {
+            self.input.max_acceleration[i] = a;
+            self.input.max_jerk[i] = j;
+        }
         self.input.control_interface = ControlInterface::Position;
-        t
+        found
     }
 
-    /// Ruckig's profile for the prepared input, if it finds one that keeps the limits it
-    /// was given. A profile past them (seen from a braking start, where a joint's jerk
-    /// came out 13% over) is refused like no profile, so that the next fallback runs and
-    /// no piece of the motion breaks a limit.
+    /// Ruckig's profile for the prepared input, if it finds one that keeps the prepared
+    /// limits. A profile past them (seen from a braking start, where a joint's jerk came
+    /// out 13% over) is refused like no profile, so that the next fallback runs and no
+    /// piece of the motion breaks a limit.
     fn calculate(&mut self) -> Option<Trajectory<0>> {
         let mut traj = Trajectory::new(Some(self.dof));
         match self.otg.calculate(&self.input, &mut traj) {
             Ok(RuckigResult::Working | RuckigResult::Finished) => {
-                let within =
-                    profile_peaks(&traj, self.dof)
-                        .into_iter()
-                        .enumerate()
-                        .all(|(i, (a, j))| {
-                            a <= self.input.max_acceleration[i] * (1.0 + MARGIN / 2.0)
-                                && j <= self.input.max_jerk[i] * (1.0 + MARGIN / 2.0)
-                        });
+                let within = profile_peaks(&traj, self.dof)
+                    .into_iter()
+                    .zip(&self.limits)
+                    .all(|((a, j), &(a_max, j_max))| {
+                        a <= a_max * (1.0 + MARGIN / 2.0) && j <= j_max * (1.0 + MARGIN / 2.0)
+                    });
                 within.then_some(traj)
             }
             _ => None,
@@ -319,7 +353,7 @@ impl Pieces {
         if let Some(t) = self.toward(&aim, ts) {
             return Piece::profile(self.dof, t, ts);
         }
-        match self.rest_profile(None) {
+        match self.rest_profile(None, f64::INFINITY) {
             Some(t) => Piece::profile(self.dof, t, ts),
             None => Piece::new(self.dof, Shape::Hold(from.clone()), ts),
         }
@@ -368,7 +402,7 @@ impl Pieces {
             return Piece::new(self.dof, Shape::Smooth(q), spec.stop);
         }
         self.prepare(spec, from, &max_velocity);
-        match self.rest_profile(None) {
+        match self.rest_profile(None, spec.stop) {
             Some(t) => {
                 let settle = t.get_duration();
                 Piece::profile(self.dof, t, spec.stop).settling(settle)

@@ -408,6 +408,63 @@ fn library_setpoints(traj: &basplan::Trajectory, interval: f64) -> Vec<Value> {
     out
 }
 
+/// One random case of the test below: `robot`'s small circle of `diameter` at `ts`, under
+/// the constant law or rest to rest with `ramp`, the velocity limit `h + w_frac·min(h,
+/// 0.4)·sin(ωt)`, the acceleration and jerk limits scaled; returns the jerk ratio the
+/// oracle saw at 1 ms, having checked every limit and both ends at rest.
+#[allow(clippy::too_many_arguments)]
+fn random_plan(
+    robot: usize,
+    ts: f64,
+    diameter: f64,
+    timing: Value,
+    (h, w_frac, omega): (f64, f64, f64),
+    (a_scale, j_scale): (f64, f64),
+    seed: u64,
+) -> f64 {
+    let id = BUILT_IN_IDS[robot];
+    let mut req = circle(id, ts);
+    req["path"]["diameter"] = json!(diameter);
+    let center = &req["path"]["center"];
+    let a = &req["path"]["a"];
+    let shift: Vec<f64> = (0..3)
+        .map(|i| {
+            center[i].as_f64().expect("c") + a[i].as_f64().expect("a") * (0.025 - diameter / 2.0)
+        })
+        .collect();
+    req["path"]["center"] = json!(shift);
+    req["duration"] = json!(2.0);
+    req["timing"] = timing;
+    // |w| ≤ 0.2 rad/s and ω ≤ 1: the limit changes slower than the samples' share of
+    // the slowest joint's scaled acceleration (UR5e: 0.5 · 0.3 · 5 rad/s²).
+    req["velocity_limit"] = json!({"h": h, "w": w_frac * h.min(0.4), "omega": omega});
+    req["acceleration_limit"] = json!({"scale": a_scale});
+    req["jerk_limit"] = json!({"scale": j_scale});
+    req["solver"] = json!({"seed": seed});
+    let traj = crate::support::requests::run(&req);
+    let setpoints = library_setpoints(&traj, 0.001);
+    assert_motion(&req, &oracle::built_in(id), &setpoints).jerk_ratio
+}
+
+/// Found by the random test: a UR5e circle it cannot follow (485 of 501 samples outside
+/// the band) ends with its joints still moving and braking at the acceleration limit,
+/// one of them all but at rest; Ruckig's synchronised stop gave that joint a jerk 13%
+/// over its limit, so the plan's stream would have stopped short of rest. The stop now
+/// brings each joint to rest on its own.
+#[test]
+fn a_stop_from_a_braking_joint_keeps_the_jerk_limit() {
+    let jerk = random_plan(
+        4,
+        0.004,
+        0.059_498_901_704_394_036,
+        json!({"law": "rest_to_rest", "ramp": 0.137_055_079_185_079_67}),
+        (0.725_730_247_013_823_9, 0.0, 0.0),
+        (0.840_743_480_845_675_3, 0.614_027_926_808_984_1),
+        7_144_439_945_870_527_624,
+    );
+    assert!(jerk <= 1.0 + 1e-6, "jerk ratio {jerk}");
+}
+
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
 
@@ -427,26 +484,8 @@ proptest::proptest! {
         j_scale in 0.3..=1.0f64,
         seed in proptest::prelude::any::<u64>(),
     ) {
-        let id = BUILT_IN_IDS[robot];
-        let mut req = circle(id, ts);
-        req["path"]["diameter"] = json!(diameter);
-        let center = &req["path"]["center"];
-        let a = &req["path"]["a"];
-        let shift: Vec<f64> = (0..3)
-            .map(|i| center[i].as_f64().expect("c") + a[i].as_f64().expect("a") * (0.025 - diameter / 2.0))
-            .collect();
-        req["path"]["center"] = json!(shift);
-        req["duration"] = json!(2.0);
-        req["timing"] = if constant { json!({"law": "constant"}) } else { json!({"law": "rest_to_rest", "ramp": ramp}) };
-        // |w| ≤ 0.2 rad/s and ω ≤ 1: the limit changes slower than the samples' share of
-        // the slowest joint's scaled acceleration (UR5e: 0.5 · 0.3 · 5 rad/s²).
-        req["velocity_limit"] = json!({"h": h, "w": w_frac * h.min(0.4), "omega": omega});
-        req["acceleration_limit"] = json!({"scale": a_scale});
-        req["jerk_limit"] = json!({"scale": j_scale});
-        req["solver"] = json!({"seed": seed});
-        let traj = crate::support::requests::run(&req);
-        let setpoints = library_setpoints(&traj, 0.001);
-        let checked = assert_motion(&req, &oracle::built_in(id), &setpoints);
-        proptest::prop_assert!(checked.jerk_ratio <= 1.0 + 1e-6);
+        let timing = if constant { json!({"law": "constant"}) } else { json!({"law": "rest_to_rest", "ramp": ramp}) };
+        let jerk = random_plan(robot, ts, diameter, timing, (h, w_frac, omega), (a_scale, j_scale), seed);
+        proptest::prop_assert!(jerk <= 1.0 + 1e-6);
     }
 }
