@@ -8,9 +8,12 @@
 //!   the whole JSON answer, in a loop. The client is a few lines over `TcpStream`, so
 //!   that its own CPU time, taken from the same cores, stays small.
 //!
-//! The two phases alternate twice (library, HTTP, library, HTTP) for `BENCH_SECS` seconds
-//! each (default 8) so that drift of the machine shows up as a spread rather than a bias.
-//! Prints plans/s, the ratio HTTP / library, and p50/p99 latency of each.
+//! * HTTP, summary only: the same, POSTing to `/v1/plans?fields=summary` (the plan is
+//!   stored whole; the answer leaves out the samples).
+//!
+//! The three phases alternate twice (library, HTTP, summary, then again) for `BENCH_SECS`
+//! seconds each (default 8) so that drift of the machine shows up as a spread rather
+//! than a bias. Prints plans/s, the ratios to the library, and p50/p99 latency of each.
 //!
 //! Run: `cargo bench --bench http`.
 
@@ -65,7 +68,8 @@ fn main() {
             std::hint::black_box(traj.len()) > 0
         }
     };
-    let http_work = post_plans(addr, &text);
+    let http_work = post_plans(addr, "/v1/plans", &text);
+    let summary_work = post_plans(addr, "/v1/plans?fields=summary", &text);
 
     println!(
         "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} cores; {secs} s per phase"
@@ -73,10 +77,13 @@ fn main() {
     let (mut lib_n, mut http_n, mut http_fail) = (0u64, 0u64, 0u64);
     let (mut lib_lat, mut http_lat) = (Vec::new(), Vec::new());
     let (mut lib_t, mut http_t) = (0.0, 0.0);
+    let (mut summary_n, mut summary_fail, mut summary_lat) = (0u64, 0u64, Vec::new());
     let mut rates = Vec::new();
+    let mut summary_rates = Vec::new();
     // A short warm-up of both paths (page faults, connection set-up, branch predictors).
     run_phase(cores, 1.0, lib_work.clone());
     run_phase(cores, 1.0, http_work.clone());
+    run_phase(cores, 1.0, summary_work.clone());
     for round in 1..=2 {
         let (n, lat, _) = run_phase(cores, secs, lib_work.clone());
         let lib_rate = n as f64 / secs;
@@ -89,11 +96,18 @@ fn main() {
         http_t += secs;
         http_fail += fail;
         http_lat.extend(lat);
+        let (n, lat, fail) = run_phase(cores, secs, summary_work.clone());
+        let summary_rate = n as f64 / secs;
+        summary_n += n;
+        summary_fail += fail;
+        summary_lat.extend(lat);
         println!(
-            "round {round}: library {lib_rate:.1} plans/s, HTTP {http_rate:.1} plans/s, ratio {:.3}",
-            http_rate / lib_rate
+            "round {round}: library {lib_rate:.1} plans/s, HTTP {http_rate:.1} plans/s (ratio {:.3}), summary only {summary_rate:.1} plans/s (ratio {:.3})",
+            http_rate / lib_rate,
+            summary_rate / lib_rate
         );
         rates.push(http_rate / lib_rate);
+        summary_rates.push(summary_rate / lib_rate);
     }
     let metric = |name: &str| server.metric(name);
     println!(
@@ -104,6 +118,7 @@ fn main() {
     );
     lib_lat.sort();
     http_lat.sort();
+    summary_lat.sort();
     let (lib_rate, http_rate) = (lib_n as f64 / lib_t, http_n as f64 / http_t);
     println!(
         "library: {lib_rate:.1} plans/s over {lib_n} plans; latency p50 {:.2} ms, p99 {:.2} ms",
@@ -115,13 +130,23 @@ fn main() {
         percentile(&http_lat, 0.5),
         percentile(&http_lat, 0.99)
     );
+    let summary_rate = summary_n as f64 / http_t;
     println!(
-        "ratio HTTP / library: {:.3} (rounds: {})",
-        http_rate / lib_rate,
-        rates
-            .iter()
+        "summary: {summary_rate:.1} plans/s over {summary_n} plans ({summary_fail} failed); latency p50 {:.2} ms, p99 {:.2} ms",
+        percentile(&summary_lat, 0.5),
+        percentile(&summary_lat, 0.99)
+    );
+    let rounds = |rs: &[f64]| {
+        rs.iter()
             .map(|r| format!("{r:.3}"))
             .collect::<Vec<_>>()
             .join(", ")
+    };
+    println!(
+        "ratio HTTP / library: {:.3} (rounds: {}); summary only / library: {:.3} (rounds: {})",
+        http_rate / lib_rate,
+        rounds(&rates),
+        summary_rate / lib_rate,
+        rounds(&summary_rates)
     );
 }

@@ -54,9 +54,9 @@ fn main() {
     let sqlite = start(StoreUrl::Sqlite(dir.join("plans.sqlite3")));
     let postgres = start(StoreUrl::Postgres(cluster.url.clone()));
     let work = [
-        ("memory", post_plans(memory.addr, &text)),
-        ("sqlite", post_plans(sqlite.addr, &text)),
-        ("postgres", post_plans(postgres.addr, &text)),
+        ("memory", post_plans(memory.addr, "/v1/plans", &text)),
+        ("sqlite", post_plans(sqlite.addr, "/v1/plans", &text)),
+        ("postgres", post_plans(postgres.addr, "/v1/plans", &text)),
     ];
     println!(
         "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} connections; {secs} s per phase"

@@ -87,18 +87,19 @@ pub fn exchange(stream: &mut std::net::TcpStream, request: &[u8]) -> bool {
     ok && len > 0
 }
 
-/// Work for [`run_phase`]: POST `text` to `/v1/plans` at `addr` and read the whole answer,
-/// on one keep-alive connection per thread (per server), written in one call and read by
-/// its Content-Length; true on a 2xx.
+/// Work for [`run_phase`]: POST `text` to `target` (`/v1/plans`, with any query) at
+/// `addr` and read the whole answer, on one keep-alive connection per thread (per
+/// server), written in one call and read by its Content-Length; true on a 2xx.
 pub fn post_plans(
     addr: SocketAddr,
+    target: &str,
     text: &str,
 ) -> impl Fn() -> bool + Clone + Send + Sync + 'static {
     thread_local! {
         static CONNS: RefCell<HashMap<SocketAddr, TcpStream>> = RefCell::new(HashMap::new());
     }
     let raw = format!(
-        "POST /v1/plans HTTP/1.1\r\nHost: bench\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{text}",
+        "POST {target} HTTP/1.1\r\nHost: bench\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{text}",
         text.len()
     );
     move || {

@@ -337,6 +337,10 @@ impl IntoResponses for ReadPlanErrors {
             UNAUTHORIZED,
             (404, "No plan has this id, or it was evicted"),
             (406, "Accept allows neither application/json nor text/csv"),
+            (
+                422,
+                "A query parameter is unknown or malformed, or `fields=summary` asked of a CSV answer",
+            ),
         ])
     }
 }

@@ -29,9 +29,14 @@ pub struct PlanBody<'a> {
     pub seed: u64,
     /// Ts (s).
     pub sample_interval: f64,
-    /// Every sample, t = 0 first.
-    #[cfg_attr(feature = "server", schema(value_type = Vec<SampleBody>))]
-    pub samples: Samples<'a>,
+    /// Every sample, t = 0 first; absent when the client asked for the summary only
+    /// (`?fields=summary`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "server",
+        schema(value_type = Vec<SampleBody>, required = false)
+    )]
+    pub samples: Option<Samples<'a>>,
     /// The limits the executable motion keeps, and its stop.
     pub motion: MotionBody<'a>,
     /// Figures of merit.
@@ -118,7 +123,7 @@ impl Trajectory {
             algorithm: self.algorithm,
             seed: self.seed,
             sample_interval: self.sample_interval,
-            samples: Samples(self),
+            samples: Some(Samples(self)),
             motion: MotionBody {
                 min_positions: finite(self.motion.positions.iter().map(|r| r.min)),
                 max_positions: finite(self.motion.positions.iter().map(|r| r.max)),

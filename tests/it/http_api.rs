@@ -185,6 +185,54 @@ fn plans_come_as_csv_when_asked() {
     problem(refused, StatusCode::NOT_ACCEPTABLE);
 }
 
+/// `?fields=summary`: the same plan, stored whole, answered without its samples; the
+/// parameter is checked like any other, and has no CSV form.
+#[test]
+fn a_client_may_ask_for_the_summary_only() {
+    let server = Server::start(config());
+    let resp = client()
+        .post(server.url("/v1/plans?fields=summary"))
+        .json(&paper_case2())
+        .send()
+        .expect("POST");
+    assert_eq!(resp.status(), StatusCode::CREATED);
+    let location = resp.headers()["location"].to_str().expect("loc").to_owned();
+    let short: Value = resp.json().expect("JSON");
+    assert!(short.get("samples").is_none(), "no samples: {short}");
+    let mut whole = get_json(&server, &location);
+    assert_eq!(
+        whole["samples"].as_array().expect("stored whole").len(),
+        151
+    );
+    whole.as_object_mut().expect("object").remove("samples");
+    assert_eq!(short, whole);
+    assert_eq!(
+        get_json(&server, &format!("{location}?fields=summary")),
+        whole
+    );
+    assert_eq!(
+        get_json(&server, &format!("{location}?fields=all"))["samples"]
+            .as_array()
+            .map(Vec::len),
+        Some(151)
+    );
+    for (query, accept, words) in [
+        ("fields=summary", "text/csv", "ask for application/json"),
+        ("fields=brief", "application/json", "brief"),
+        ("field=summary", "application/json", "field"),
+    ] {
+        let resp = client()
+            .get(server.url(&format!("{location}?{query}")))
+            .header("accept", accept)
+            .send()
+            .expect("GET");
+        let p = problem(resp, StatusCode::UNPROCESSABLE_ENTITY);
+        let errors = p["errors"].to_string();
+        assert!(errors.contains("/query/field"), "{query}: {p}");
+        assert!(errors.contains(words), "{query}: {p}");
+    }
+}
+
 #[test]
 fn robots_health_readiness_and_metrics() {
     let server = Server::start(config());

@@ -28,6 +28,7 @@ use std::sync::Arc;
     post,
     path = "/plans",
     tag = "plans",
+    params(PlanQuery),
     request_body(content = PlanRequest, content_type = "application/json"),
     responses(
         (status = 201, description = "The plan, stored under `id` (see Location)",
@@ -42,8 +43,10 @@ use std::sync::Arc;
 pub async fn create_plan(
     State(st): State<AppState>,
     format: Format,
+    RawQuery(raw): RawQuery,
     Body(request): Body<PlanRequest>,
 ) -> Result<Response, Problem> {
+    let fields = PlanQuery::parse(raw.as_deref(), format)?;
     let task = st.task(request).await??;
     let store = st.store.clone();
     let (rendered, stored) = st
@@ -64,7 +67,7 @@ pub async fn create_plan(
                 let traj = traj.clone();
                 tokio::task::spawn_blocking(move || store.insert_as(id, traj))
             });
-            (render(&traj, id.as_deref(), format), id.zip(write))
+            (render(&traj, id.as_deref(), format, fields), id.zip(write))
         })
         .await?;
     let mut resp = rendered?;
@@ -104,7 +107,7 @@ pub async fn list_plans(State(st): State<AppState>) -> Result<Json<Vec<PlanEntry
     get,
     path = "/plans/{id}",
     tag = "plans",
-    params(("id" = String, Path, description = "Plan id from Location")),
+    params(("id" = String, Path, description = "Plan id from Location"), PlanQuery),
     responses(
         (status = 200, description = "The plan",
             content((PlanBody = "application/json"), (String = "text/csv"))),
@@ -116,10 +119,12 @@ pub async fn get_plan(
     State(st): State<AppState>,
     format: Format,
     Path(id): Path<String>,
+    RawQuery(raw): RawQuery,
 ) -> Result<Response, Problem> {
+    let fields = PlanQuery::parse(raw.as_deref(), format)?;
     let traj = st.stored_plan(&id).await?;
     // Rendering a long plan takes a while; keep it off the runtime's threads.
-    tokio::task::spawn_blocking(move || render(&traj, Some(&id), format))
+    tokio::task::spawn_blocking(move || render(&traj, Some(&id), format, fields))
         .await
         .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
 }
@@ -178,10 +183,58 @@ pub async fn get_joint_trajectory(
     .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
 }
 
+/// Which parts of a plan its JSON answer holds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Fields {
+    /// The whole plan.
+    #[default]
+    All,
+    /// Everything but `samples`: about 1.5 kB, where each sample adds about 800 bytes.
+    Summary,
+}
+
+/// Query parameters of `POST /v1/plans` and `GET /v1/plans/{id}`.
+#[derive(Debug, Default, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct PlanQuery {
+    /// `all` (default) or `summary`: the plan without its samples, for a list, a
+    /// dashboard's figures, or a client that takes the motion from a stream. JSON only.
+    #[param(inline)]
+    fields: Option<Fields>,
+}
+
+impl PlanQuery {
+    /// The fields asked for; `summary` has no CSV form.
+    fn parse(raw: Option<&str>, format: Format) -> Result<Fields, Problem> {
+        let fields = query::<PlanQuery>(raw)?.fields.unwrap_or_default();
+        if fields == Fields::Summary && format == Format::Csv {
+            return Err(ValidationError::one(
+                "/query/fields",
+                "'summary' is a JSON answer; a CSV answer is the samples: ask for application/json",
+            )
+            .into());
+        }
+        Ok(fields)
+    }
+}
+
 /// The plan as a response body in `format`. CPU work: callers run it off the runtime.
-fn render(traj: &Trajectory, id: Option<&str>, format: Format) -> Result<Response, Problem> {
+fn render(
+    traj: &Trajectory,
+    id: Option<&str>,
+    format: Format,
+    fields: Fields,
+) -> Result<Response, Problem> {
     let bytes = match format {
-        Format::Json => serde_json::to_vec(&traj.body(id)).map_err(|e| e.to_string()),
+        Format::Json => {
+            let mut body = traj.body(id);
+            if fields == Fields::Summary {
+                body.samples = None;
+            }
+            serde_json::to_vec(&body).map_err(|e| e.to_string())
+        }
         Format::Csv => {
             let mut out = Vec::with_capacity(traj.len() * 24 * (traj.dof() + 5));
             traj.write_csv(&mut out)
