@@ -11,8 +11,9 @@
 //! tip back to the base point-wise (a third of the arithmetic of composing frames), and
 //! takes its sines and cosines from [`sin_cos`], a branch-free fdlibm-style kernel.
 
-use super::{MAX_JOINTS, sin_cos};
+use super::{MAX_JOINTS, sin_cos, sin_cos_x2};
 use nalgebra::{Isometry3, Matrix3, Vector3};
+use wide::f64x2;
 
 /// One link of a standard-DH chain, with the sine and cosine of its twist precomputed.
 #[derive(Debug, Clone, PartialEq)]
@@ -180,6 +181,32 @@ impl DhChain {
         }
     }
 
+    /// [`DhChain::position`] of `a` and of `b` at once, one in each lane of the same SIMD
+    /// instructions (BAS's two antennae): the same operations lane for lane, so the same
+    /// bits as two calls.
+    #[inline]
+    pub fn position_pair(&self, a: &[f64], b: &[f64]) -> [Vector3<f64>; 2] {
+        debug_assert!(a.len() == self.links.len() && b.len() == self.links.len());
+        let splat = f64x2::splat;
+        let (mut x, mut y, mut z) = (splat(0.0), splat(0.0), splat(0.0));
+        for (i, link) in self.links.iter().enumerate().rev() {
+            (y, z) = match link.twist {
+                Twist::None => (y, z),
+                Twist::Quarter(sign) => (-z * splat(sign), y * splat(sign)),
+                Twist::General { cos, sin } => (
+                    y * splat(cos) - z * splat(sin),
+                    y * splat(sin) + z * splat(cos),
+                ),
+            };
+            x += splat(link.a);
+            let (s, c) = sin_cos_x2(f64x2::new([a[i], b[i]]) + splat(link.theta_offset));
+            (x, y) = (x * c - y * s, x * s + y * c);
+            z += splat(link.d);
+        }
+        let (x, y, z) = (x.to_array(), y.to_array(), z.to_array());
+        [0, 1].map(|l| Vector3::new(x[l], y[l], z[l]))
+    }
+
     /// Maps the tip point back to the base, `p ← Rz(θ)(Rx(α)p + a·x̂) + d·ẑ`, last link
     /// first (a point costs about a third of the arithmetic of a frame), with joint `i`'s
     /// `(sin θ, cos θ)` from `sin_cos(i)`.
@@ -255,6 +282,25 @@ mod tests {
         let q = [0.4, -1.0, 2.0];
         let pose = chain.pose(&q);
         assert!((pose.translation.vector - chain.position(&q)).norm() < 1e-14);
+    }
+
+    /// The two lanes compute what two calls do, bit for bit.
+    #[test]
+    fn a_pair_is_two_positions() {
+        let chain = DhChain::new(vec![
+            DhLink::new(0.34, 0.0, -FRAC_PI_2, 0.0),
+            DhLink::new(0.0, 0.1, FRAC_PI_2, 0.3),
+            DhLink::new(0.4, 0.05, 0.3, 0.0),
+            DhLink::new(0.0, 0.0, 0.0, -0.2),
+        ]);
+        for k in 0..100 {
+            let a: Vec<f64> = (0..4).map(|i| (k * 7 + i) as f64 * 0.37 - 3.0).collect();
+            let b: Vec<f64> = a.iter().map(|q| 1.3 - 0.9 * q).collect();
+            let [pa, pb] = chain.position_pair(&a, &b);
+            let bits = |p: Vector3<f64>| p.map(f64::to_bits);
+            assert_eq!(bits(pa), bits(chain.position(&a)));
+            assert_eq!(bits(pb), bits(chain.position(&b)));
+        }
     }
 
     #[test]

@@ -14,7 +14,7 @@ mod sincos;
 pub use dh::{DhChain, DhLink};
 pub use joint::{JointKind, MAX_JOINTS, Unit};
 pub use serial::{SerialChain, SerialChainBuilder};
-pub use sincos::sin_cos;
+pub use sincos::{sin_cos, sin_cos_x2};
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
@@ -85,6 +85,16 @@ impl Chain {
         match self {
             Chain::Dh(c) => c.position(q),
             Chain::Serial(c) => c.position(q),
+        }
+    }
+
+    /// [`Chain::position`] of `a` and of `b`, side by side where the chain's form allows
+    /// it (standard DH).
+    #[inline]
+    pub fn position_pair(&self, a: &[f64], b: &[f64]) -> [Vector3<f64>; 2] {
+        match self {
+            Chain::Dh(c) => c.position_pair(a, b),
+            Chain::Serial(c) => [c.position(a), c.position(b)],
         }
     }
 

@@ -195,8 +195,7 @@ impl SampleSolver for Bas {
             self.random_direction();
             objective.clamped_step(&self.beetle, &self.dir, lambda, &mut self.left);
             objective.clamped_step(&self.beetle, &self.dir, -lambda, &mut self.right);
-            let fl = objective.fitness(&self.left);
-            let fr = objective.fitness(&self.right);
+            let (fl, fr) = objective.fitness_pair(&self.left, &self.right);
             for (q, f) in [(&self.left, fl), (&self.right, fr)] {
                 if f < best_fitness {
                     best_fitness = f;

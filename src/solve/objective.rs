@@ -121,6 +121,14 @@ impl<'a> Objective<'a> {
         self.price(&self.chain.position(q))
     }
 
+    /// Fitness of `a` and of `b` (two forward-kinematics evaluations, side by side).
+    #[inline]
+    pub fn fitness_pair(&mut self, a: &[f64], b: &[f64]) -> (f64, f64) {
+        self.evaluations += 2;
+        let [pa, pb] = self.chain.position_pair(a, b);
+        (self.price(&pa), self.price(&pb))
+    }
+
     /// `q = R(q)`: clamped into the box (eq. 10).
     #[inline]
     pub fn clamp_into_box(&self, q: &mut [f64]) {
