@@ -203,7 +203,7 @@ fn memory_report() {
     }
 }
 
-/// Median wall time (ms) of `f` over the rounds already run, with `f`'s own answer.
+/// Runs `f`, pushing its wall time (ms) onto `out`; returns `f`'s answer.
 fn timed<T>(out: &mut Vec<f64>, f: impl FnOnce() -> T) -> T {
     let start = Instant::now();
     let r = f();

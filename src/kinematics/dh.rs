@@ -11,7 +11,7 @@
 //! tip back to the base point-wise (a third of the arithmetic of composing frames), and
 //! takes its sines and cosines from [`sin_cos`], a branch-free fdlibm-style kernel.
 
-use super::{MAX_JOINTS, sin_cos, sin_cos_x2};
+use super::{Lanes, MAX_JOINTS, sin_cos, sin_cos_x2};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use wide::f64x2;
 
@@ -165,7 +165,7 @@ impl DhChain {
     #[inline]
     pub fn position(&self, q: &[f64]) -> Vector3<f64> {
         debug_assert_eq!(q.len(), self.links.len());
-        match &self.offsets {
+        let [x, y, z] = match &self.offsets {
             Some(offsets) => {
                 let mut angle = *offsets;
                 for (a, &qi) in angle.iter_mut().zip(q) {
@@ -178,7 +178,8 @@ impl DhChain {
                 self.tip_to_base(|i| (sin[i], cos[i]))
             }
             None => self.tip_to_base(|i| sin_cos(q[i] + self.links[i].theta_offset)),
-        }
+        };
+        Vector3::new(x, y, z)
     }
 
     /// [`DhChain::position`] of `a` and of `b` at once, one in each lane of the same SIMD
@@ -187,44 +188,32 @@ impl DhChain {
     #[inline]
     pub fn position_pair(&self, a: &[f64], b: &[f64]) -> [Vector3<f64>; 2] {
         debug_assert!(a.len() == self.links.len() && b.len() == self.links.len());
-        let splat = f64x2::splat;
-        let (mut x, mut y, mut z) = (splat(0.0), splat(0.0), splat(0.0));
-        for (i, link) in self.links.iter().enumerate().rev() {
-            (y, z) = match link.twist {
-                Twist::None => (y, z),
-                Twist::Quarter(sign) => (-z * splat(sign), y * splat(sign)),
-                Twist::General { cos, sin } => (
-                    y * splat(cos) - z * splat(sin),
-                    y * splat(sin) + z * splat(cos),
-                ),
-            };
-            x += splat(link.a);
-            let (s, c) = sin_cos_x2(f64x2::new([a[i], b[i]]) + splat(link.theta_offset));
-            (x, y) = (x * c - y * s, x * s + y * c);
-            z += splat(link.d);
-        }
+        let [x, y, z] = self.tip_to_base(|i| {
+            sin_cos_x2(f64x2::new([a[i], b[i]]) + f64x2::splat(self.links[i].theta_offset))
+        });
         let (x, y, z) = (x.to_array(), y.to_array(), z.to_array());
         [0, 1].map(|l| Vector3::new(x[l], y[l], z[l]))
     }
 
     /// Maps the tip point back to the base, `p ← Rz(θ)(Rx(α)p + a·x̂) + d·ẑ`, last link
     /// first (a point costs about a third of the arithmetic of a frame), with joint `i`'s
-    /// `(sin θ, cos θ)` from `sin_cos(i)`.
+    /// `(sin θ, cos θ)` from `sin_cos(i)`: for one joint vector, or for one per lane.
     #[inline(always)]
-    fn tip_to_base(&self, sin_cos: impl Fn(usize) -> (f64, f64)) -> Vector3<f64> {
-        let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
+    fn tip_to_base<L: Lanes>(&self, sin_cos: impl Fn(usize) -> (L, L)) -> [L; 3] {
+        let c = L::splat;
+        let (mut x, mut y, mut z) = (c(0.0), c(0.0), c(0.0));
         for (i, link) in self.links.iter().enumerate().rev() {
             (y, z) = match link.twist {
                 Twist::None => (y, z),
-                Twist::Quarter(sign) => (-z * sign, y * sign),
-                Twist::General { cos, sin } => (y * cos - z * sin, y * sin + z * cos),
+                Twist::Quarter(sign) => (z * c(-sign), y * c(sign)),
+                Twist::General { cos, sin } => (y * c(cos) - z * c(sin), y * c(sin) + z * c(cos)),
             };
-            x += link.a;
-            let (s, c) = sin_cos(i);
-            (x, y) = (x * c - y * s, x * s + y * c);
-            z += link.d;
+            x = x + c(link.a);
+            let (s, co) = sin_cos(i);
+            (x, y) = (x * co - y * s, x * s + y * co);
+            z = z + c(link.d);
         }
-        Vector3::new(x, y, z)
+        [x, y, z]
     }
 
     /// Full pose of the last frame (the flange) in the base frame.

@@ -14,6 +14,7 @@ mod sincos;
 pub use dh::{DhChain, DhLink};
 pub use joint::{JointKind, MAX_JOINTS, Unit};
 pub use serial::{SerialChain, SerialChainBuilder};
+use sincos::Lanes;
 pub use sincos::{sin_cos, sin_cos_x2};
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};

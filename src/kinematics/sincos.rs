@@ -49,8 +49,11 @@ pub fn sin_cos_x2(x: f64x2) -> (f64x2, f64x2) {
     kernel(x)
 }
 
-/// What the kernel needs of a number: arithmetic, and its bits as an unsigned integer.
-trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> {
+/// A number, or the lanes of a SIMD register, as the kernel and the kinematics that use
+/// it compute with: arithmetic, constants, and the bits as an unsigned integer.
+pub(crate) trait Lanes:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self>
+{
     type Bits: Copy
         + BitAnd<Output = Self::Bits>
         + BitOr<Output = Self::Bits>

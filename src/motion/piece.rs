@@ -237,38 +237,35 @@ impl Pieces {
         self.calculate()
     }
 
-    /// A profile to zero velocity and acceleration (velocity interface), taking at least
-    /// `duration` and at most `within`. When Ruckig's profile at the limits breaks them
-    /// (seen from a braking start: a joint's jerk 13% over), it is asked again with its
-    /// acceleration and jerk limits lowered by [`REST_RETRY`]: a gentler stop, longer by
-    /// about the same share, checked against the real limits all the same.
-    fn rest_profile(&mut self, duration: Option<f64>, within: f64) -> Option<Trajectory<0>> {
+    /// A profile to zero velocity and acceleration (velocity interface), taking at most
+    /// `within`. When Ruckig's profile at the limits breaks them (seen from a braking
+    /// start: a joint's jerk 13% over), it is asked again as [`REST_RETRY`] lists: a
+    /// gentler stop, checked against the real limits all the same.
+    fn rest_profile(&mut self, within: f64) -> Option<Trajectory<0>> {
         let inp = &mut self.input;
         inp.control_interface = ControlInterface::Velocity;
-        inp.minimum_duration = duration;
+        inp.minimum_duration = None;
         for i in 0..self.dof {
             inp.target_velocity[i] = 0.0;
             inp.target_acceleration[i] = 0.0;
         }
-        let mut found = None;
-        for (synchronization, share) in REST_RETRY {
+        let found = REST_RETRY.into_iter().find_map(|(synchronization, share)| {
             self.input.synchronization = synchronization;
-            for (i, &(a, j)) in self.limits.iter().enumerate() {
-                self.input.max_acceleration[i] = a * share;
-                self.input.max_jerk[i] = j * share;
-            }
-            found = self.calculate().filter(|t| t.get_duration() <= within);
-            if found.is_some() {
-                break;
-            }
-        }
+            self.give_limits(share);
+            self.calculate().filter(|t| t.get_duration() <= within)
+        });
         self.input.synchronization = Synchronization::Time;
-        for (i, &(a, j)) in self.limits.iter().enumerate() {
-            self.input.max_acceleration[i] = a;
-            self.input.max_jerk[i] = j;
-        }
+        self.give_limits(1.0);
         self.input.control_interface = ControlInterface::Position;
         found
+    }
+
+    /// Gives Ruckig `share` of the prepared acceleration and jerk limits.
+    fn give_limits(&mut self, share: f64) {
+        for (i, &(a, j)) in self.limits.iter().enumerate() {
+            self.input.max_acceleration[i] = a * share;
+            self.input.max_jerk[i] = j * share;
+        }
     }
 
     /// Ruckig's profile for the prepared input, if it finds one that keeps the prepared
@@ -353,7 +350,7 @@ impl Pieces {
         if let Some(t) = self.toward(&aim, ts) {
             return Piece::profile(self.dof, t, ts);
         }
-        match self.rest_profile(None, f64::INFINITY) {
+        match self.rest_profile(f64::INFINITY) {
             Some(t) => Piece::profile(self.dof, t, ts),
             None => Piece::new(self.dof, Shape::Hold(from.clone()), ts),
         }
@@ -402,7 +399,7 @@ impl Pieces {
             return Piece::new(self.dof, Shape::Smooth(q), spec.stop);
         }
         self.prepare(spec, from, &max_velocity);
-        match self.rest_profile(None, spec.stop) {
+        match self.rest_profile(spec.stop) {
             Some(t) => {
                 let settle = t.get_duration();
                 Piece::profile(self.dof, t, spec.stop).settling(settle)

@@ -5,9 +5,9 @@
 //! database's log before its creator is answered, so it survives the process being killed
 //! (SIGKILL, a crash, a redeploy); a power cut may lose the last commits before the log's
 //! next checkpoint. Checkpoints (copying the log into the database, with its fsyncs) run
-//! on a thread of their own, so that no request waits for one. Schema migrations are numbered by SQLite's `user_version` and run at
-//! open, in order; a file with a newer version than this build knows is refused rather
-//! than guessed at.
+//! on a thread of their own, so that no request waits for one. Schema migrations are
+//! numbered by SQLite's `user_version` and run at open, in order; a file with a newer
+//! version than this build knows is refused rather than guessed at.
 
 use super::{PlanEntry, StoreBounds, StoreError, algorithm_named};
 use crate::Trajectory;
