@@ -216,25 +216,58 @@ impl DhChain {
         [x, y, z]
     }
 
+    /// Rotation (its columns the flange's axes) and origin of the last frame (the
+    /// flange) in the base frame.
+    pub fn frame(&self, q: &[f64]) -> (Matrix3<f64>, Vector3<f64>) {
+        let f = self.walk(q, true, |_, _| {});
+        (Matrix3::from_columns(&[f.x, f.y, f.z]), f.p)
+    }
+
     /// Full pose of the last frame (the flange) in the base frame.
     pub fn pose(&self, q: &[f64]) -> Isometry3<f64> {
-        let f = self.walk(q, true, |_, _| {});
-        super::pose_of(Matrix3::from_columns(&[f.x, f.y, f.z]), f.p)
+        let (r, p) = self.frame(q);
+        super::pose_of(r, p)
     }
 
     /// Position Jacobian `∂p/∂q` written column by column into `columns` (one per joint),
     /// returning the end-effector position. Column `i` is `z_{i-1} × (p − o_{i-1})`.
     pub fn position_jacobian(&self, q: &[f64], columns: &mut [Vector3<f64>]) -> Vector3<f64> {
+        self.jacobian(q, columns, None).p
+    }
+
+    /// [`DhChain::position_jacobian`], with each joint's axis (the angular Jacobian's
+    /// column) in `axes`; returns the flange's rotation and origin.
+    pub fn pose_jacobian(
+        &self,
+        q: &[f64],
+        columns: &mut [Vector3<f64>],
+        axes: &mut [Vector3<f64>],
+    ) -> (Matrix3<f64>, Vector3<f64>) {
+        let f = self.jacobian(q, columns, Some(axes));
+        (Matrix3::from_columns(&[f.x, f.y, f.z]), f.p)
+    }
+
+    /// The position Jacobian into `columns`, and the joint axes into `axes` when given
+    /// (the last frame is then complete); returns the last frame.
+    fn jacobian(
+        &self,
+        q: &[f64],
+        columns: &mut [Vector3<f64>],
+        mut axes: Option<&mut [Vector3<f64>]>,
+    ) -> Frame {
         debug_assert_eq!(q.len(), self.links.len());
         debug_assert_eq!(columns.len(), self.links.len());
         // Record each joint's axis in `columns` and its origin on the side.
         let mut origins = [Vector3::zeros(); MAX_JOINTS];
-        let f = self.walk(q, false, |i, f| {
+        let f = self.walk(q, axes.is_some(), |i, f| {
             columns[i] = f.z;
             origins[i] = f.p;
+            if let Some(axes) = axes.as_deref_mut() {
+                axes[i] = f.z;
+            }
         });
         super::revolute_columns(columns, &origins, f.p, |_| true);
-        f.p
+        f
     }
 }
 

@@ -8,11 +8,13 @@
 
 mod dh;
 mod joint;
+mod orientation;
 mod serial;
 mod sincos;
 
 pub use dh::{DhChain, DhLink};
 pub use joint::{JointKind, MAX_JOINTS, Unit};
+pub use orientation::OrientationGoal;
 pub use serial::{SerialChain, SerialChainBuilder};
 use sincos::Lanes;
 pub use sincos::{sin_cos, sin_cos_x2};
@@ -107,11 +109,36 @@ impl Chain {
         }
     }
 
+    /// Rotation (its columns the tip frame's axes) and origin of the tip frame in the
+    /// base frame: [`Chain::pose`] without the conversion to a quaternion.
+    #[inline]
+    pub fn frame(&self, q: &[f64]) -> (Matrix3<f64>, Vector3<f64>) {
+        match self {
+            Chain::Dh(c) => c.frame(q),
+            Chain::Serial(c) => c.frame(q),
+        }
+    }
+
     /// Position Jacobian columns (one per joint) into `columns`; returns the position.
     pub fn position_jacobian(&self, q: &[f64], columns: &mut [Vector3<f64>]) -> Vector3<f64> {
         match self {
             Chain::Dh(c) => c.position_jacobian(q, columns),
             Chain::Serial(c) => c.position_jacobian(q, columns),
+        }
+    }
+
+    /// The position Jacobian into `columns` and the angular one into `axes` (a revolute
+    /// joint's axis in the base frame, zero for a prismatic joint); returns the tip
+    /// frame's rotation and origin.
+    pub fn pose_jacobian(
+        &self,
+        q: &[f64],
+        columns: &mut [Vector3<f64>],
+        axes: &mut [Vector3<f64>],
+    ) -> (Matrix3<f64>, Vector3<f64>) {
+        match self {
+            Chain::Dh(c) => c.pose_jacobian(q, columns, axes),
+            Chain::Serial(c) => c.pose_jacobian(q, columns, axes),
         }
     }
 }

@@ -165,28 +165,60 @@ impl SerialChain {
         f.then(&self.tip)
     }
 
+    /// Rotation and origin of the end-effector frame in the base frame.
+    pub fn frame(&self, q: &[f64]) -> (Matrix3<f64>, Vector3<f64>) {
+        let f = self.walk(q, |_, _| {});
+        (f.r, f.t)
+    }
+
     /// Full pose of the end-effector frame in the base frame.
     pub fn pose(&self, q: &[f64]) -> Isometry3<f64> {
-        let f = self.walk(q, |_, _| {});
-        super::pose_of(f.r, f.t)
+        let (r, t) = self.frame(q);
+        super::pose_of(r, t)
     }
 
     /// Position Jacobian `∂p/∂q` into `columns`, returning the end-effector position.
     /// A revolute column is `z × (p − o)`, a prismatic one is `z`.
     pub fn position_jacobian(&self, q: &[f64], columns: &mut [Vector3<f64>]) -> Vector3<f64> {
+        self.jacobian(q, columns, None).t
+    }
+
+    /// [`SerialChain::position_jacobian`], with the angular Jacobian's columns in `axes`
+    /// (a revolute joint's axis, zero for a prismatic one); returns the end-effector
+    /// frame's rotation and origin.
+    pub fn pose_jacobian(
+        &self,
+        q: &[f64],
+        columns: &mut [Vector3<f64>],
+        axes: &mut [Vector3<f64>],
+    ) -> (Matrix3<f64>, Vector3<f64>) {
+        let f = self.jacobian(q, columns, Some(axes));
+        (f.r, f.t)
+    }
+
+    fn jacobian(
+        &self,
+        q: &[f64],
+        columns: &mut [Vector3<f64>],
+        mut axes: Option<&mut [Vector3<f64>]>,
+    ) -> Placement {
         debug_assert_eq!(q.len(), self.segments.len());
         debug_assert_eq!(columns.len(), self.segments.len());
         let mut origins = [Vector3::zeros(); MAX_JOINTS];
-        let p = self
-            .walk(q, |i, f| {
-                columns[i] = f.r.column(2).into_owned();
-                origins[i] = f.t;
-            })
-            .t;
-        super::revolute_columns(columns, &origins, p, |i| {
+        let f = self.walk(q, |i, f| {
+            columns[i] = f.r.column(2).into_owned();
+            origins[i] = f.t;
+            if let Some(axes) = axes.as_deref_mut() {
+                axes[i] = match self.segments[i].motion {
+                    JointKind::Revolute => columns[i],
+                    JointKind::Prismatic => Vector3::zeros(),
+                };
+            }
+        });
+        super::revolute_columns(columns, &origins, f.t, |i| {
             self.segments[i].motion == JointKind::Revolute
         });
-        p
+        f
     }
 }
 

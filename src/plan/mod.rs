@@ -18,6 +18,7 @@ use crate::motion::MotionBuilder;
 use crate::solve::Objective;
 use crate::task::Task;
 use crate::trajectory::{Counters, Header, Trajectory};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -76,17 +77,19 @@ pub fn plan_with(
 
     let target0 = task.target(0);
     task.velocity.limits_at(0.0, &mut limit);
-    let mut position = chain.position(&current);
     let band = task.accept.error_band;
+    let pose = |q: &[f64], k: usize| Reached::at(task, q, k);
+    let reached = pose(&current, 0);
     traj.push(
         &current,
-        position,
+        reached.position,
         target0,
         &limit,
-        (position - target0).norm() > band,
+        reached.outside(task, target0),
     );
+    reached.record(&mut traj);
     on_sample(&current, &limit);
-    let mut previous_fitness = (target0 - position).norm_squared();
+    let mut previous_score = reached.score(task, target0);
 
     for k in 0..task.samples - 1 {
         if cancel.load(Ordering::Relaxed) {
@@ -117,27 +120,34 @@ pub fn plan_with(
         }
         let target = task.target(k + 1);
         let mut objective = Objective::new(chain, target, &lower, &upper, task.workspace.as_ref());
-        if bound_acceleration {
+        if let (Some(o), Some(q)) = (task.orientation(), task.target_orientation(k + 1)) {
+            objective = objective.with_orientation(o.goal(&q), o.scale());
+        }
+        // The null space belongs to the redundancy objective when there is one; with an
+        // orientation, searches move in the pose's task directions.
+        if bound_acceleration || task.redundancy.is_some() || task.orientation().is_some() {
             objective = objective.in_task_directions();
         }
         theta.copy_from_slice(traj.joints(k));
         let found = search.sample(
             &mut objective,
+            k,
             &theta,
             (k > 0).then_some(prev.as_slice()),
-            previous_fitness,
+            previous_score,
             &mut current,
             cancel,
         )?;
         counters.rounds += found.rounds;
         counters.fk_evaluations += objective.evaluations();
-        position = chain.position(&current);
-        // Flagged by the band itself, whatever the accept rule took: a sample accepted
-        // because it beat the previous one is outside the band too.
-        let outside = (position - target).norm() > band;
-        traj.push(&current, position, target, &limit, outside);
+        let reached = pose(&current, k + 1);
+        // Flagged by the bands themselves, whatever the accept rule took: a sample
+        // accepted because it beat the previous one is outside a band too.
+        let outside = reached.outside(task, target);
+        traj.push(&current, reached.position, target, &limit, outside);
+        reached.record(&mut traj);
         on_sample(&current, &limit);
-        previous_fitness = found.fitness;
+        previous_score = reached.score(task, target);
         let motion_started = Instant::now();
         motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece));
         motion_time += motion_started.elapsed();
@@ -169,8 +179,65 @@ pub fn plan_with(
     for w in robot.warnings() {
         traj.add_warning(w.clone());
     }
+    if task.orientation().is_some() {
+        traj.set_orientation_band(task.accept.orientation_band);
+    }
     traj.finish(task.steady_state_from, band, counters, figures.figures);
     Ok(traj)
+}
+
+/// Where a sample's joints put the tip: its position, and, when the path asks an
+/// orientation, its orientation and the error against the sample's target orientation.
+struct Reached {
+    position: Vector3<f64>,
+    orientation: Option<(UnitQuaternion<f64>, f64)>,
+}
+
+impl Reached {
+    /// The tip at joints `q` of sample `k`.
+    fn at(task: &Task, q: &[f64], k: usize) -> Self {
+        let chain = task.robot.chain();
+        match (task.orientation(), task.target_orientation(k)) {
+            (Some(o), Some(target)) => {
+                let (r, position) = chain.frame(q);
+                let angle = o.goal(&target).angle(&r);
+                let rotation = Rotation3::from_matrix_unchecked(r);
+                Self {
+                    position,
+                    orientation: Some((UnitQuaternion::from_rotation_matrix(&rotation), angle)),
+                }
+            }
+            _ => Self {
+                position: chain.position(q),
+                orientation: None,
+            },
+        }
+    }
+
+    /// Whether it misses the position band or the orientation band.
+    fn outside(&self, task: &Task, target: Vector3<f64>) -> bool {
+        (self.position - target).norm() > task.accept.error_band
+            || self
+                .orientation
+                .is_some_and(|(_, e)| e > task.accept.orientation_band)
+    }
+
+    /// What the next sample must beat to be accepted outside the bands: the squared
+    /// position error, or, with an orientation, the larger error as a share of its band.
+    fn score(&self, task: &Task, target: Vector3<f64>) -> f64 {
+        match self.orientation {
+            None => (target - self.position).norm_squared(),
+            Some((_, e)) => ((target - self.position).norm() / task.accept.error_band)
+                .max(e / task.accept.orientation_band),
+        }
+    }
+
+    /// Records its orientation in the trajectory, when there is one.
+    fn record(&self, traj: &mut Trajectory) {
+        if let Some((q, e)) = self.orientation {
+            traj.push_orientation(&q, e);
+        }
+    }
 }
 
 #[cfg(test)]

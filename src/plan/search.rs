@@ -19,10 +19,15 @@
 //! the band demands.
 
 use super::PlanError;
-use crate::solve::{Budget, Objective, SampleSolver};
+use crate::solve::{Budget, Objective, SampleSolver, TaskSpace};
 use crate::task::Task;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+
+/// Solver rounds that may bring a redundancy step back into the bands.
+const REPAIR_ROUNDS: u32 = 4;
+/// Halvings of a redundancy step that could not be brought back.
+const REDUNDANCY_HALVINGS: u32 = 3;
 
 /// How far past the band's edge the way back stops, as a share of the way: rounding
 /// and the quadratic's own error must not leave the point outside the band.
@@ -67,9 +72,84 @@ pub(crate) struct Search<'a> {
     task: &'a Task,
     solver: Box<dyn SampleSolver>,
     smooth: bool,
-    band2: f64,
+    bands: Bands,
     best: Vec<f64>,
     start: Vec<f64>,
+    null: NullSpace,
+}
+
+/// The accept rule's bands as thresholds on the fitness `‖e_p‖² + (s·θ)²`: at most
+/// `sure` is within both bands, above `never` is outside one of them, and in between
+/// only the errors themselves tell. Without an orientation both are the squared
+/// position band, so the fitness decides alone.
+#[derive(Debug, Clone, Copy)]
+struct Bands {
+    position: f64,
+    orientation: f64,
+    sure: f64,
+    never: f64,
+}
+
+impl Bands {
+    fn of(task: &Task) -> Self {
+        let position = task.accept.error_band;
+        let orientation = task.accept.orientation_band;
+        let p2 = position * position;
+        let (sure, never) = match task.orientation() {
+            None => (p2, p2),
+            Some(o) => {
+                let o2 = (o.scale() * orientation).powi(2);
+                (p2.min(o2), p2 + o2)
+            }
+        };
+        Self {
+            position,
+            orientation,
+            sure,
+            never,
+        }
+    }
+
+    /// Whether `q`, of fitness `f`, is within both bands (an evaluation only when the
+    /// fitness does not tell).
+    fn hold(&self, objective: &mut Objective<'_>, q: &[f64], f: f64) -> bool {
+        if f <= self.sure {
+            return true;
+        }
+        if f > self.never {
+            return false;
+        }
+        self.excess(objective, q) <= 1.0
+    }
+
+    /// The larger of `q`'s errors as a share of its band (one evaluation).
+    fn excess(&self, objective: &mut Objective<'_>, q: &[f64]) -> f64 {
+        let (position, orientation) = objective.errors(q);
+        (position / self.position).max(orientation / self.orientation)
+    }
+
+    /// The accept rule: `q` (fitness `f`) is within both bands, or beats the sample
+    /// before, whose score was `previous` — its fitness (the squared position error)
+    /// without an orientation, else its larger error as a share of its band, since a
+    /// fitness that mixes the two would let an orientation error inside its band excuse
+    /// a position error far outside its own.
+    fn accepts(&self, objective: &mut Objective<'_>, q: &[f64], f: f64, previous: f64) -> bool {
+        if self.sure == self.never {
+            return f <= self.sure || f < previous;
+        }
+        f <= self.sure || {
+            let x = self.excess(objective, q);
+            x <= 1.0 || x < previous
+        }
+    }
+}
+
+/// Scratch space of the redundancy step.
+struct NullSpace {
+    space: TaskSpace,
+    step: Vec<f64>,
+    scratch: Vec<f64>,
+    trial: Vec<f64>,
 }
 
 impl<'a> Search<'a> {
@@ -80,21 +160,51 @@ impl<'a> Search<'a> {
             task,
             solver: task.solver.build(dof, task.seed),
             smooth: task.law().bounds_sample_acceleration(),
-            band2: task.accept.error_band * task.accept.error_band,
+            bands: Bands::of(task),
             best: vec![0.0; dof],
             start: vec![0.0; dof],
+            null: NullSpace {
+                space: TaskSpace::new(dof),
+                step: vec![0.0; dof],
+                scratch: vec![0.0; dof],
+                trial: vec![0.0; dof],
+            },
         }
     }
 
-    /// Searches the sample after `theta` (the joints of the sample before, `previous`
+    /// Searches sample `k + 1`, after `theta` (the joints of sample `k`, `previous`
     /// before that) in `objective`'s box, leaving the joints found in `current`.
-    /// `previous_fitness` is the fitness of the sample before.
+    /// `previous_score` is what the sample before scored (see [`Bands::beats`]).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn sample(
+        &mut self,
+        objective: &mut Objective<'_>,
+        k: usize,
+        theta: &[f64],
+        previous: Option<&[f64]>,
+        previous_score: f64,
+        current: &mut [f64],
+        cancel: &AtomicBool,
+    ) -> Result<Found, PlanError> {
+        let mut found =
+            self.task_stage(objective, theta, previous, previous_score, current, cancel)?;
+        if self.task.redundancy.is_some() && self.bands.hold(objective, current, found.fitness) {
+            let share = self
+                .task
+                .law()
+                .speed_share(self.task.time(k), self.task.time(k + 1));
+            found.fitness = self.redundancy_stage(objective, theta, current, found.fitness, share);
+        }
+        Ok(found)
+    }
+
+    /// The search proper: the solver's rounds under the accept rule.
+    fn task_stage(
         &mut self,
         objective: &mut Objective<'_>,
         theta: &[f64],
         previous: Option<&[f64]>,
-        previous_fitness: f64,
+        previous_score: f64,
         current: &mut [f64],
         cancel: &AtomicBool,
     ) -> Result<Found, PlanError> {
@@ -119,8 +229,7 @@ impl<'a> Search<'a> {
         }
         self.start.copy_from_slice(current);
         let start_fitness = fitness;
-        let band2 = self.band2;
-        if self.smooth && fitness <= band2 {
+        if self.smooth && self.bands.hold(objective, current, fitness) {
             return Ok(Found { fitness, rounds: 0 });
         }
         let accept = &self.task.accept;
@@ -139,7 +248,7 @@ impl<'a> Search<'a> {
             current.copy_from_slice(&self.best);
             found.fitness = f;
             let done = match accept.budget {
-                None => f <= band2 || f < previous_fitness,
+                None => self.bands.accepts(objective, current, f, previous_score),
                 Some(Budget::Evaluations(n)) => objective.evaluations() >= n,
                 Some(Budget::Time(t)) => started.elapsed() >= t,
             };
@@ -147,11 +256,58 @@ impl<'a> Search<'a> {
                 break;
             }
         }
-        if self.smooth && found.fitness <= band2 && start_fitness > band2 {
+        // The start is outside the bands here (a smooth search returned above otherwise).
+        if self.smooth && self.bands.hold(objective, current, found.fitness) {
             found.fitness =
                 self.back_towards_start(objective, current, (start_fitness, found.fitness));
         }
         Ok(found)
+    }
+
+    /// Moves `current` (within the bands, fitness `fitness`) in the null space as the
+    /// task's redundancy objective asks (`crate::solve::Redundancy`), the step scaled by
+    /// `share` (the path's speed share); returns the fitness of where it ends.
+    fn redundancy_stage(
+        &mut self,
+        objective: &mut Objective<'_>,
+        theta: &[f64],
+        current: &mut [f64],
+        fitness: f64,
+        share: f64,
+    ) -> f64 {
+        let task = self.task;
+        let Some(redundancy) = &task.redundancy else {
+            return fitness;
+        };
+        let gain = redundancy.weight() * task.sample_interval * share;
+        let null = &mut self.null;
+        null.space.at(objective, current);
+        redundancy.gradient(current, &mut null.step);
+        for ((s, &q), &t) in null.step.iter_mut().zip(current.iter()).zip(theta) {
+            *s = (q - t) + gain * *s;
+        }
+        null.space.null(&mut null.step, &mut null.scratch);
+        let mut scale = -1.0;
+        for _ in 0..=REDUNDANCY_HALVINGS {
+            objective.clamped_step(current, &null.step, scale, &mut null.trial);
+            let mut f = objective.fitness(&null.trial);
+            for attempt in 0..REPAIR_ROUNDS {
+                if self.bands.hold(objective, &null.trial, f) {
+                    current.copy_from_slice(&null.trial);
+                    return f;
+                }
+                f = self
+                    .solver
+                    .round(objective, &null.trial, f, &mut self.best, attempt);
+                null.trial.copy_from_slice(&self.best);
+            }
+            if self.bands.hold(objective, &null.trial, f) {
+                current.copy_from_slice(&null.trial);
+                return f;
+            }
+            scale *= 0.5;
+        }
+        fitness
     }
 
     /// Moves `current` (inside the band) back towards the start (outside it) as far as
@@ -166,7 +322,7 @@ impl<'a> Search<'a> {
         current: &mut [f64],
         (f0, f1): (f64, f64),
     ) -> f64 {
-        let band2 = self.band2;
+        let band2 = self.bands.sure;
         let between = |start: &[f64], found: &[f64], u: f64, out: &mut [f64]| {
             for ((o, &s), &f) in out.iter_mut().zip(start).zip(found) {
                 *o = s + u * (f - s);

@@ -143,7 +143,13 @@ impl Bas {
 
     /// Fills `dir` with a random unit vector: a normalised Gaussian (uniform on the
     /// sphere), projected onto the task directions when the objective asks for them.
+    /// A sample that also asks an orientation draws its direction in the task space
+    /// instead ([`Bas::task_direction`]).
     fn random_direction(&mut self) {
+        if self.in_task_space && self.task_space.is_pose() {
+            self.task_direction();
+            return;
+        }
         loop {
             let mut n2 = 0.0;
             for d in self.dir.iter_mut() {
@@ -156,6 +162,32 @@ impl Bas {
             if n2 > 1e-12 {
                 let inv = 1.0 / n2.sqrt();
                 self.dir.iter_mut().for_each(|d| *d *= inv);
+                return;
+            }
+        }
+    }
+}
+
+impl Bas {
+    /// Fills `dir` with the joint move that moves the tip by a random unit step in the
+    /// task space (uniform on the sphere of its six dimensions: position, and rotation
+    /// weighted by the rotation scale), through the damped pseudo-inverse of the task
+    /// Jacobian. A pose task's Jacobian is far from isotropic (a wrist turns the tool
+    /// many times faster than it moves it), and directions uniform in joint space then
+    /// leave the weak task directions to be found by chance; these do not, and with them
+    /// eq. 12's antenna `λ = c1·√o` moves the task by about its own error.
+    fn task_direction(&mut self) {
+        let mut r = [0.0; 6];
+        loop {
+            let mut n2: f64 = 0.0;
+            for v in r.iter_mut() {
+                *v = self.rng.sample::<f64, _>(StandardNormal);
+                n2 += *v * *v;
+            }
+            if n2 > 1e-12 {
+                let inv = 1.0 / n2.sqrt();
+                r.iter_mut().for_each(|v| *v *= inv);
+                self.task_space.pull(&r, &mut self.dir);
                 return;
             }
         }

@@ -1,6 +1,8 @@
-//! Damped least squares on the position Jacobian (Levenberg–Marquardt style), clamped
-//! into the same box as BAS: the conventional velocity-level method the paper argues
-//! against, kept as the honest baseline for speed, accuracy and smoothness.
+//! Damped least squares on the task Jacobian (Levenberg–Marquardt style), clamped into
+//! the same box as BAS: the conventional velocity-level method the paper argues against,
+//! kept as the honest baseline for speed, accuracy and smoothness. The Jacobian is the
+//! position's (3×n), or the pose's (6×n, 5×n with a free axis) when the path asks an
+//! orientation (`task_jacobian.rs`).
 //!
 //! Each iteration takes the minimum-norm damped step `Δθ = Jᵀ(JJᵀ + μ²I)⁻¹e` toward the
 //! target, clamps `θ + Δθ` into the box, and halves the step (up to four times) when the
@@ -12,9 +14,9 @@
 //! S. R. Buss, "Introduction to Inverse Kinematics with Jacobian Transpose, Pseudoinverse
 //! and Damped Least Squares methods" (2004).
 
+use super::task_jacobian::TaskJacobian;
 use super::{Objective, SampleSolver};
 use crate::validation::{Count, Documented, Limits, Problems, Range};
-use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Halvings of a step that made things worse before the round gives up.
@@ -104,7 +106,7 @@ impl DlsParams {
 #[derive(Debug)]
 pub(crate) struct Dls {
     params: DlsParams,
-    columns: Vec<Vector3<f64>>,
+    jacobian: TaskJacobian,
     step: Vec<f64>,
     trial: Vec<f64>,
 }
@@ -114,7 +116,7 @@ impl Dls {
     pub(crate) fn new(params: DlsParams, dof: usize) -> Self {
         Self {
             params,
-            columns: vec![Vector3::zeros(); dof],
+            jacobian: TaskJacobian::new(dof),
             step: vec![0.0; dof],
             trial: vec![0.0; dof],
         }
@@ -138,17 +140,9 @@ impl SampleSolver for Dls {
             if fitness <= tol2 {
                 break;
             }
-            let p = objective.jacobian(best, &mut self.columns);
-            let e = objective.target() - p;
-            let mut a = Matrix3::identity() * mu2;
-            for c in &self.columns {
-                a += c * c.transpose();
-            }
-            let Some(y) = a.cholesky().map(|ch| ch.solve(&e)) else {
+            objective.task_jacobian(best, &mut self.jacobian);
+            if !self.jacobian.damped_step(mu2, &mut self.step) {
                 break;
-            };
-            for (s, c) in self.step.iter_mut().zip(&self.columns) {
-                *s = c.dot(&y);
             }
             let mut scale = 1.0;
             let mut improved = false;

@@ -20,7 +20,9 @@ mod objective;
 mod population;
 mod pso;
 mod qpso;
+mod redundancy;
 mod settings;
+mod task_jacobian;
 mod task_space;
 
 pub use bas::BasRequest;
@@ -29,10 +31,12 @@ pub use firefly::FireflyRequest;
 pub use ga::GaRequest;
 pub use pso::PsoRequest;
 pub use qpso::QpsoRequest;
+pub use redundancy::{Redundancy, RedundancyObjective, RedundancyRequest};
 pub use settings::{Algorithm, MethodRequest, SolverCommon, SolverRequest};
 
 pub(crate) use objective::{Objective, Workspace};
 pub(crate) use settings::{AcceptRule, Budget, SolverSettings, documented};
+pub(crate) use task_space::TaskSpace;
 
 use population::{Generation, PopulationParams, PopulationSolver};
 

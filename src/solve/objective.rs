@@ -1,10 +1,14 @@
 //! The objective of one sample (eq. 4) inside its box: the squared distance from the
-//! target, plus a penalty outside the Cartesian workspace (eq. 5). Every candidate any
-//! solver evaluates goes through it, so clamping into the box (the paper's searching
-//! limit `R(·)`, eq. 10) and the count of forward-kinematics evaluations live here once.
+//! target, plus a penalty outside the Cartesian workspace (eq. 5), plus, when the path
+//! asks an orientation, the squared orientation error weighted by the rotation scale
+//! (`‖p_d − p‖² + (s·θ)²`, θ the geodesic angle, projected to ignore a free axis). Every
+//! candidate any solver evaluates goes through it, so clamping into the box (the paper's
+//! searching limit `R(·)`, eq. 10) and the count of forward-kinematics evaluations live
+//! here once.
 
-use crate::kinematics::Chain;
-use nalgebra::Vector3;
+use super::task_jacobian::TaskJacobian;
+use crate::kinematics::{Chain, OrientationGoal};
+use nalgebra::{Matrix3, Vector3};
 
 /// Added to the fitness of a point outside the workspace. Larger than any squared
 /// distance a validated task can produce (coordinates are bounded by the task's
@@ -52,6 +56,14 @@ pub struct Objective<'a> {
     workspace: Option<&'a Workspace>,
     evaluations: u64,
     task_directions: bool,
+    orientation: Option<Weighted>,
+}
+
+/// An orientation goal and the weight of its error (m/rad).
+#[derive(Debug, Clone, Copy)]
+struct Weighted {
+    goal: OrientationGoal,
+    scale: f64,
 }
 
 impl<'a> Objective<'a> {
@@ -71,7 +83,15 @@ impl<'a> Objective<'a> {
             workspace,
             evaluations: 0,
             task_directions: false,
+            orientation: None,
         }
+    }
+
+    /// The same objective, also asking the tip frame for `goal`, its error weighted by
+    /// `scale` (m/rad).
+    pub fn with_orientation(mut self, goal: OrientationGoal, scale: f64) -> Self {
+        self.orientation = Some(Weighted { goal, scale });
+        self
     }
 
     /// The same objective, asking direction-based searches to move only along the
@@ -85,11 +105,6 @@ impl<'a> Objective<'a> {
     /// Whether searches should keep to the task directions.
     pub fn task_directions(&self) -> bool {
         self.task_directions
-    }
-
-    /// The target position (m).
-    pub fn target(&self) -> Vector3<f64> {
-        self.target
     }
 
     /// Forward-kinematics evaluations so far.
@@ -114,19 +129,45 @@ impl<'a> Objective<'a> {
         }
     }
 
+    /// Prices a tip frame: the position's price plus the weighted orientation error.
+    #[inline]
+    fn price_frame(&self, w: &Weighted, r: &Matrix3<f64>, p: &Vector3<f64>) -> f64 {
+        let turn = w.scale * w.goal.angle(r);
+        self.price(p) + turn * turn
+    }
+
     /// Fitness of `q` (one forward-kinematics evaluation).
     #[inline]
     pub fn fitness(&mut self, q: &[f64]) -> f64 {
         self.evaluations += 1;
-        self.price(&self.chain.position(q))
+        match &self.orientation {
+            None => self.price(&self.chain.position(q)),
+            Some(w) => {
+                let (r, p) = self.chain.frame(q);
+                self.price_frame(w, &r, &p)
+            }
+        }
     }
 
-    /// Fitness of `a` and of `b` (two forward-kinematics evaluations, side by side).
+    /// Fitness of `a` and of `b` (two forward-kinematics evaluations, side by side when
+    /// only positions count).
     #[inline]
     pub fn fitness_pair(&mut self, a: &[f64], b: &[f64]) -> (f64, f64) {
+        if self.orientation.is_some() {
+            return (self.fitness(a), self.fitness(b));
+        }
         self.evaluations += 2;
         let [pa, pb] = self.chain.position_pair(a, b);
         (self.price(&pa), self.price(&pb))
+    }
+
+    /// The position error (m) and orientation error (rad; 0 when none is asked) of `q`
+    /// (one forward-kinematics evaluation).
+    pub fn errors(&mut self, q: &[f64]) -> (f64, f64) {
+        self.evaluations += 1;
+        let (r, p) = self.chain.frame(q);
+        let turn = self.orientation.map_or(0.0, |w| w.goal.angle(&r));
+        ((self.target - p).norm(), turn)
     }
 
     /// `q = R(q)`: clamped into the box (eq. 10).
@@ -170,10 +211,36 @@ impl<'a> Objective<'a> {
         }
     }
 
-    /// End-effector position and position Jacobian columns at `q` (counted as one
-    /// forward-kinematics evaluation).
-    pub fn jacobian(&mut self, q: &[f64], columns: &mut [Vector3<f64>]) -> Vector3<f64> {
+    /// The task Jacobian and residual at `q` into `jacobian` (counted as one
+    /// forward-kinematics evaluation): position rows, and scaled orientation rows when
+    /// the sample asks an orientation (`task_jacobian.rs`).
+    pub(crate) fn task_jacobian(&mut self, q: &[f64], jacobian: &mut TaskJacobian) {
         self.evaluations += 1;
-        self.chain.position_jacobian(q, columns)
+        let Some(w) = self.orientation else {
+            jacobian.is_pose = false;
+            jacobian.residual = self.target - self.chain.position_jacobian(q, &mut jacobian.linear);
+            return;
+        };
+        let (r, p) = self
+            .chain
+            .pose_jacobian(q, &mut jacobian.linear, &mut jacobian.angular);
+        let tool = w.goal.free_axis().map(|a| r * a);
+        let turn = w.goal.error(&r) * w.scale;
+        for ((col, lin), ang) in jacobian
+            .pose
+            .iter_mut()
+            .zip(&jacobian.linear)
+            .zip(&jacobian.angular)
+        {
+            // A turn about the tool axis does not change a free-axis error.
+            let ang = match tool {
+                Some(u) => ang - u * u.dot(ang),
+                None => *ang,
+            } * w.scale;
+            *col = nalgebra::Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z);
+        }
+        jacobian.is_pose = true;
+        let e = self.target - p;
+        jacobian.pose_residual = nalgebra::Vector6::new(e.x, e.y, e.z, turn.x, turn.y, turn.z);
     }
 }

@@ -92,6 +92,11 @@ pub(crate) const DEFAULT_ERROR_BAND_M: f64 = 1e-5;
 pub(crate) const DEFAULT_MAX_ROUNDS: u64 = 1_000;
 /// Range of `error_band` (m).
 pub(crate) const ERROR_BAND: Range = Range::positive(1.0);
+/// Accept a sample's orientation once its error is at most 1 mrad (0.057°) when the path
+/// asks an orientation.
+pub(crate) const DEFAULT_ORIENTATION_BAND_RAD: f64 = 1e-3;
+/// Range of `orientation_band` (rad).
+pub(crate) const ORIENTATION_BAND: Range = Range::positive(std::f64::consts::PI);
 
 /// Settings every algorithm takes.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -104,6 +109,10 @@ pub struct SolverCommon {
     /// Accept a sample whose error is at most this (m); default 1e-5.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error_band: Option<f64>,
+    /// With an orientation on the path, accept a sample only when its orientation error
+    /// is also at most this (rad); default 1e-3.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation_band: Option<f64>,
     /// Start each sample from the constant-velocity prediction (default true); false is
     /// the paper's plain Algorithm 1, which starts from the previous sample.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -295,6 +304,11 @@ impl SolverRequest {
             c.error_band.unwrap_or(DEFAULT_ERROR_BAND_M),
             ERROR_BAND,
         );
+        let orientation_band = p.within(
+            "/solver/orientation_band",
+            c.orientation_band.unwrap_or(DEFAULT_ORIENTATION_BAND_RAD),
+            ORIENTATION_BAND,
+        );
         let rounds = p.count(
             "/solver/max_rounds",
             c.max_rounds.unwrap_or(DEFAULT_MAX_ROUNDS),
@@ -323,6 +337,7 @@ impl SolverRequest {
         Some((
             AcceptRule {
                 error_band: band?,
+                orientation_band: orientation_band?,
                 max_rounds: rounds? as u32,
                 budget: None,
             },
@@ -356,12 +371,14 @@ fn json_kind(v: &Value) -> String {
 pub(crate) fn documented(limits: &Limits) -> Vec<Documented> {
     let mut out = vec![
         Documented::number("SolverCommon", "error_band", ERROR_BAND),
+        Documented::number("SolverCommon", "orientation_band", ORIENTATION_BAND),
         Documented::count(
             "SolverCommon",
             "max_rounds",
             Count::new(1, limits.max_rounds),
         ),
     ];
+    out.extend(super::redundancy::documented());
     out.extend(super::bas::documented(limits));
     out.extend(super::dls::documented(limits));
     out.extend(super::population::documented(limits));
@@ -427,6 +444,8 @@ impl SolverSettings {
 pub(crate) struct AcceptRule {
     /// Accept when the position error is at most this (m).
     pub error_band: f64,
+    /// With an orientation target, accept only when its error is also at most this (rad).
+    pub orientation_band: f64,
     /// Rounds per sample before the best point is taken and the sample flagged.
     pub max_rounds: u32,
     /// Spend exactly this much per sample instead of stopping at the band (the paper's

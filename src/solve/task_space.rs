@@ -12,57 +12,66 @@
 //! that no longer move the end effector off gradually rather than at once.
 
 use super::Objective;
-use nalgebra::{Matrix3, Vector3};
+use super::task_jacobian::{DampedInverse, TaskJacobian};
 
 /// Damping of the projector (m): small against a link, large against rounding.
 const DAMPING_M: f64 = 1e-3;
 
 /// The projector onto the task directions at one configuration, kept as its factors
-/// `Jᵀ`, `(JJᵀ + μ²I)⁻¹` and `J`: projecting costs `6n + 9` products, not `n²`.
+/// `Jᵀ`, `(JJᵀ + μ²I)⁻¹` and `J`: projecting costs `2mn + m²` products (`m` task rows),
+/// not `n²`. With an orientation on the path the rows are the pose's, so the directions
+/// also turn the tool, and the null space left is the pose's.
 #[derive(Debug, Clone)]
 pub(crate) struct TaskSpace {
-    columns: Vec<Vector3<f64>>,
-    inverse: Matrix3<f64>,
+    jacobian: TaskJacobian,
+    inverse: DampedInverse,
 }
 
 impl TaskSpace {
     /// An empty projector for `dof` joints; [`TaskSpace::at`] fills it.
     pub(crate) fn new(dof: usize) -> Self {
         Self {
-            columns: vec![Vector3::zeros(); dof],
-            inverse: Matrix3::zeros(),
+            jacobian: TaskJacobian::new(dof),
+            inverse: DampedInverse::Position(nalgebra::Matrix3::zeros()),
         }
     }
 
     /// Sets the projector at `q` (one Jacobian evaluation of `objective`).
     pub(crate) fn at(&mut self, objective: &mut Objective<'_>, q: &[f64]) {
-        objective.jacobian(q, &mut self.columns);
-        let jjt: Matrix3<f64> = self.columns.iter().map(|c| c * c.transpose()).sum();
-        let damped = jjt + Matrix3::identity() * (DAMPING_M * DAMPING_M);
-        self.inverse = damped.try_inverse().unwrap_or_else(Matrix3::zeros);
+        objective.task_jacobian(q, &mut self.jacobian);
+        self.inverse = self.jacobian.damped_inverse(DAMPING_M * DAMPING_M);
     }
 
     /// Replaces `dir` by `P·dir`; returns its squared length.
     pub(crate) fn project(&self, dir: &mut [f64]) -> f64 {
-        let moved: Vector3<f64> = self
-            .columns
-            .iter()
-            .zip(dir.iter())
-            .map(|(c, d)| c * *d)
-            .sum();
-        let pulled = self.inverse * moved;
-        let mut n2 = 0.0;
-        for (d, c) in dir.iter_mut().zip(&self.columns) {
-            *d = c.dot(&pulled);
-            n2 += *d * *d;
+        self.jacobian.project(&self.inverse, dir)
+    }
+
+    /// Whether its rows are a pose's (the sample asks an orientation).
+    pub(crate) fn is_pose(&self) -> bool {
+        self.jacobian.is_pose
+    }
+
+    /// Replaces `dir` by the joint move that moves the task by `r` (damped least squares).
+    pub(crate) fn pull(&self, r: &[f64; 6], dir: &mut [f64]) {
+        self.jacobian.pull(&self.inverse, r, dir);
+    }
+
+    /// Replaces `dir` by `(I − P)·dir`, its part in the null space (the joint motion that
+    /// leaves the task as it is, to first order); `scratch` holds a copy.
+    pub(crate) fn null(&self, dir: &mut [f64], scratch: &mut [f64]) {
+        scratch.copy_from_slice(dir);
+        self.project(scratch);
+        for (d, p) in dir.iter_mut().zip(scratch.iter()) {
+            *d -= p;
         }
-        n2
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     #[test]
     fn projected_directions_move_the_end_effector_and_null_ones_vanish() {

@@ -8,6 +8,7 @@
 //! its own file. This file ties them together.
 
 mod dynamics;
+mod orientation;
 mod path;
 mod request;
 mod timing;
@@ -15,19 +16,21 @@ mod velocity;
 
 pub use dynamics::Dynamics;
 pub(crate) use dynamics::{ACCELERATION_SHARE, JERK_SHARE};
+pub use orientation::Orientation;
 pub use path::{MAX_COORDINATE_M, Path};
 pub use request::{
-    CircleRequest, LimitScaleRequest, LineRequest, PathRequest, PlanRequest, PolylineRequest,
-    RobotRef, SamplesRequest, Scale, TimingRequest, VelocityLimitRequest, WorkspaceRequest,
+    CircleRequest, LimitScaleRequest, LineRequest, OrientationKind, OrientationRequest,
+    PathRequest, PlanRequest, PolylineRequest, RobotRef, SamplesRequest, Scale, TimingRequest,
+    VelocityLimitRequest, WorkspaceRequest,
 };
 pub use timing::TimeLaw;
 pub use velocity::VelocityProfile;
 
 use crate::motion::{MotionSpec, stop_duration};
 use crate::robot::{Robot, RobotLibrary};
-use crate::solve::{AcceptRule, Budget, SolverSettings, Workspace};
+use crate::solve::{AcceptRule, Budget, Redundancy, SolverSettings, Workspace};
 use crate::validation::{Documented, Limits, Problems, ValidationError};
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use rand::Rng as _;
 use std::sync::Arc;
 
@@ -52,6 +55,8 @@ pub struct Task {
     pub(crate) seed: u64,
     pub(crate) law: TimeLaw,
     pub(crate) dynamics: Dynamics,
+    pub(crate) orientation: Option<Orientation>,
+    pub(crate) redundancy: Option<Redundancy>,
 }
 
 impl Task {
@@ -100,6 +105,27 @@ impl Task {
             TimeLaw::Constant => self.path.at(k, t),
             law => self.path.at_progress(law.progress(t), self.sample_interval),
         }
+    }
+
+    /// The orientation target of sample `k`, when the path asks one, at the same
+    /// progress as [`Task::target`].
+    pub fn target_orientation(&self, k: usize) -> Option<UnitQuaternion<f64>> {
+        let o = self.orientation.as_ref()?;
+        let t = self.time(k);
+        Some(match self.law {
+            TimeLaw::Constant => o.at(k, t),
+            law => o.at_progress(law.progress(t), self.sample_interval),
+        })
+    }
+
+    /// The orientation asked of the path, if any.
+    pub fn orientation(&self) -> Option<&Orientation> {
+        self.orientation.as_ref()
+    }
+
+    /// The orientation band (rad).
+    pub fn orientation_band(&self) -> f64 {
+        self.accept.orientation_band
     }
 
     /// The target at any time `t` (held at the end after T), for measuring the motion
@@ -162,6 +188,7 @@ pub fn documented_bounds(limits: &Limits) -> Vec<Documented> {
     let mut out = Vec::new();
     out.extend(timing::documented());
     out.extend(path::documented());
+    out.extend(orientation::documented());
     out.extend(velocity::documented());
     out.extend(crate::solve::documented(limits));
     out
@@ -230,6 +257,20 @@ impl PlanRequest {
                 );
             }
         }
+        let orientation = match (&robot, &initial, &accept_and_solver, &law) {
+            (Some(r), Some(q), Some((accept, _)), Some(law)) => orientation::validate_orientation(
+                &mut p,
+                &self.path,
+                r,
+                q,
+                (accept.orientation_band, law.is_rest_to_rest()),
+            ),
+            _ => None,
+        };
+        let redundancy = match (&robot, &self.redundancy) {
+            (Some(r), Some(req)) => req.validate(&mut p, r),
+            _ => None,
+        };
         let complete = (
             robot,
             timing,
@@ -279,6 +320,8 @@ impl PlanRequest {
             seed,
             law,
             dynamics,
+            orientation,
+            redundancy,
         })
     }
 }

@@ -122,6 +122,7 @@ pub(crate) fn validate_path(
             a,
             b,
             period,
+            ..
         }) => {
             let c = p.point("/path/center", *center, M);
             let d = p.within("/path/diameter", *diameter, DIAMETER);
@@ -155,7 +156,7 @@ pub(crate) fn validate_path(
                 period: period?,
             })
         }
-        PathRequest::Line(LineRequest { from, to }) => {
+        PathRequest::Line(LineRequest { from, to, .. }) => {
             let f = p.point("/path/from", *from, M);
             let t = p.point("/path/to", *to, M);
             Some(Path::Line {
@@ -164,7 +165,7 @@ pub(crate) fn validate_path(
                 duration,
             })
         }
-        PathRequest::Polyline(PolylineRequest { points, times }) => {
+        PathRequest::Polyline(PolylineRequest { points, times, .. }) => {
             if points.is_empty() || points.len() > MAX_POLYLINE_POINTS {
                 p.push(
                     "/path/points",
@@ -204,7 +205,7 @@ pub(crate) fn validate_path(
                 times: times.clone(),
             })
         }
-        PathRequest::Samples(SamplesRequest { points }) => {
+        PathRequest::Samples(SamplesRequest { points, .. }) => {
             if points.len() != n {
                 p.push(
                     "/path/points",

@@ -5,7 +5,7 @@
 
 use crate::json::JsonError;
 use crate::robot::{RobotDescription, UrdfRobot};
-use crate::solve::SolverRequest;
+use crate::solve::{RedundancyRequest, SolverRequest};
 use crate::validation::{ValidationError, in_json_words, json_pointer};
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
@@ -49,6 +49,10 @@ pub struct PlanRequest {
     /// Scales the robot's jerk limits down.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub jerk_limit: Option<LimitScaleRequest>,
+    /// What a redundant arm's spare freedom is used for, once each sample is within its
+    /// bands; default nothing (the solver's own choice).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub redundancy: Option<RedundancyRequest>,
 }
 
 /// The time law of the path's progress.
@@ -150,6 +154,62 @@ pub enum PathRequest {
     Samples(SamplesRequest),
 }
 
+impl PathRequest {
+    /// The orientation the path asks, if any.
+    pub fn orientation(&self) -> Option<&OrientationRequest> {
+        match self {
+            PathRequest::Circle(c) => c.orientation.as_ref(),
+            PathRequest::Line(l) => l.orientation.as_ref(),
+            PathRequest::Polyline(p) => p.orientation.as_ref(),
+            PathRequest::Samples(s) => s.orientation.as_ref(),
+        }
+    }
+}
+
+/// The orientation of the robot's tip frame (as its manufacturer's URDF defines it: the
+/// iiwa flange, `panda_link8`, UR `tool0`, a URDF's tip link) along the path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct OrientationRequest {
+    /// `hold`: the start configuration's orientation throughout; `fixed`: `quaternion`
+    /// throughout; `points`: one of `quaternions` per point of a `polyline` or `samples`
+    /// path, slerped between points over the same times.
+    #[serde(rename = "type")]
+    pub kind: OrientationKind,
+    /// For `fixed`: `[w, x, y, z]`, of unit length within 1e-6 (then normalised).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quaternion: Option<[f64; 4]>,
+    /// For `points`: one `[w, x, y, z]` per path point; consecutive ones less than 179°
+    /// apart.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quaternions: Option<Vec<[f64; 4]>>,
+    /// A direction in the tip frame (any length; normalised) about which rotation does
+    /// not matter, as for a rotationally symmetric tool: only where the target points
+    /// this axis counts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free_axis: Option<[f64; 3]>,
+    /// Weight of the orientation error against the position error (m per rad): the
+    /// objective is `‖p_d − p‖² + (rotation_scale·θ)²`. Default 0.5 (bio_ik's): an arm of
+    /// this size moves its tip about half a metre per radian, so a joint step then
+    /// changes both errors alike.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_scale: Option<f64>,
+}
+
+/// How the orientation target is given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub enum OrientationKind {
+    /// The start configuration's orientation throughout.
+    Hold,
+    /// `quaternion` throughout.
+    Fixed,
+    /// One of `quaternions` per path point.
+    Points,
+}
+
 /// Eq. 14: `center + (D/2)cos(2πt/period)·a + (D/2)sin(2πt/period)·b`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -166,6 +226,9 @@ pub struct CircleRequest {
     /// Time of one revolution (s); default the duration.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub period: Option<f64>,
+    /// The tip frame's orientation along the path; default none (position only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<OrientationRequest>,
 }
 
 /// A straight line from `from` at t = 0 to `to` at t = T.
@@ -177,6 +240,9 @@ pub struct LineRequest {
     pub from: [f64; 3],
     /// End (m).
     pub to: [f64; 3],
+    /// The tip frame's orientation along the path; default none (position only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<OrientationRequest>,
 }
 
 /// Vertices at times, linear in between.
@@ -188,6 +254,9 @@ pub struct PolylineRequest {
     pub points: Vec<[f64; 3]>,
     /// Their times (s), strictly increasing, one per point.
     pub times: Vec<f64>,
+    /// The tip frame's orientation along the path; default none (position only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<OrientationRequest>,
 }
 
 /// Explicit targets, one per sample.
@@ -197,6 +266,9 @@ pub struct PolylineRequest {
 pub struct SamplesRequest {
     /// Targets (m), sample 0 first.
     pub points: Vec<[f64; 3]>,
+    /// The tip frame's orientation along the path; default none (position only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<OrientationRequest>,
 }
 
 /// Eq. 7 parameters: `φ(t) = h + w·sin(ω t)` rad/s, optionally scaled per joint.

@@ -107,6 +107,20 @@ impl TimeLaw {
         }
     }
 
+    /// The path's mean speed from `t0` to `t1` as a share of the law's top speed: 1 under
+    /// the constant law, rising from 0 and falling back to 0 over a rest-to-rest law's
+    /// ramps. Motion the path does not ask (a redundancy objective's) is scaled by it, so
+    /// that it too starts and ends at rest.
+    pub fn speed_share(&self, t0: f64, t1: f64) -> f64 {
+        match *self {
+            TimeLaw::Constant => 1.0,
+            TimeLaw::RestToRest { ramp, duration } => {
+                let top = duration / (duration - ramp);
+                ((self.progress(t1) - self.progress(t0)) / ((t1 - t0) * top)).clamp(0.0, 1.0)
+            }
+        }
+    }
+
     /// Whether the target starts and ends at rest.
     pub fn is_rest_to_rest(&self) -> bool {
         matches!(self, TimeLaw::RestToRest { .. })

@@ -15,8 +15,9 @@ fn csv_field(name: &str) -> String {
 impl Trajectory {
     /// Writes the plan as CSV for spreadsheets and MATLAB: a header row `t`, each
     /// joint's name, `<name>_velocity` and `<name>_acceleration` (the executable
-    /// motion's), `x,y,z` (reached), `target_x,target_y,target_z`, `error`, `flagged`;
-    /// then one row per sample (s, rad or m, m). Numbers are written in Rust's shortest
+    /// motion's), `x,y,z` (reached), `target_x,target_y,target_z`, `error`, `flagged`,
+    /// and, when the path asks an orientation, `qw,qx,qy,qz,orientation_error`; then one
+    /// row per sample (s, rad or m, m). Numbers are written in Rust's shortest
     /// round-trip form, so reading them back gives the same values.
     pub fn write_csv<W: std::io::Write>(&self, mut out: W) -> std::io::Result<()> {
         out.write_all(b"t")?;
@@ -25,7 +26,11 @@ impl Trajectory {
                 write!(out, ",{}{suffix}", csv_field(name))?;
             }
         }
-        out.write_all(b",x,y,z,target_x,target_y,target_z,error,flagged\n")?;
+        out.write_all(b",x,y,z,target_x,target_y,target_z,error,flagged")?;
+        if !self.orientation.is_empty() {
+            out.write_all(b",qw,qx,qy,qz,orientation_error")?;
+        }
+        out.write_all(b"\n")?;
         for k in 0..self.len() {
             write!(out, "{}", self.t(k))?;
             let columns = [
@@ -38,7 +43,11 @@ impl Trajectory {
             for v in columns.into_iter().flatten() {
                 write!(out, ",{v}")?;
             }
-            writeln!(out, ",{},{}", self.error[k], self.flagged[k])?;
+            write!(out, ",{},{}", self.error[k], self.flagged[k])?;
+            if let Some(([w, x, y, z], e)) = self.orientation(k) {
+                write!(out, ",{w},{x},{y},{z},{e}")?;
+            }
+            writeln!(out)?;
         }
         Ok(())
     }

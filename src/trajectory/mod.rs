@@ -19,13 +19,13 @@ mod wire;
 
 pub use stored::{STORED_FORMAT, StoredError};
 pub(crate) use summary::{Counters, MotionFigures};
-pub use summary::{SteadyState, Summary};
+pub use summary::{OrientationErrors, SteadyState, Summary};
 pub use wire::{MotionBody, PlanBody, SampleBody};
 
 use crate::motion::{MotionSpec, SampleSource, State};
 use crate::robot::{JointRange, Unit};
 use crate::solve::Algorithm;
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// A planned joint trajectory.
 ///
@@ -50,6 +50,13 @@ pub struct Trajectory {
     error: Vec<f64>,
     velocity_limit: Vec<f64>,
     flagged: Vec<bool>,
+    /// The tip frame's orientation `[w, x, y, z]` per sample, when the path asks one
+    /// (empty otherwise).
+    orientation: Vec<[f64; 4]>,
+    /// The orientation error per sample (rad), likewise.
+    orientation_error: Vec<f64>,
+    /// The orientation band (rad), when the path asks an orientation.
+    orientation_band: Option<f64>,
     summary: Summary,
     warnings: Vec<String>,
 }
@@ -91,6 +98,9 @@ impl Trajectory {
             error: Vec::with_capacity(samples),
             velocity_limit: Vec::with_capacity(samples * dof),
             flagged: Vec::with_capacity(samples),
+            orientation: Vec::new(),
+            orientation_error: Vec::new(),
+            orientation_band: None,
             summary: Summary::default(),
             warnings: Vec::new(),
         }
@@ -112,6 +122,17 @@ impl Trajectory {
         self.error.push((target - position).norm());
         self.velocity_limit.extend_from_slice(velocity_limit);
         self.flagged.push(flagged);
+    }
+
+    /// Records the orientation of the sample pushed last and its error (rad).
+    pub(crate) fn push_orientation(&mut self, q: &UnitQuaternion<f64>, error: f64) {
+        self.orientation.push([q.w, q.i, q.j, q.k]);
+        self.orientation_error.push(error);
+    }
+
+    /// Marks the plan as one with an orientation target, accepted within `band` (rad).
+    pub(crate) fn set_orientation_band(&mut self, band: f64) {
+        self.orientation_band = Some(band);
     }
 
     /// Records the executable motion's state at every sample.
@@ -221,6 +242,11 @@ impl Trajectory {
     pub fn error(&self, k: usize) -> f64 {
         self.error[k]
     }
+    /// The tip frame's orientation `[w, x, y, z]` of sample `k` and its error (rad),
+    /// when the path asks an orientation.
+    pub fn orientation(&self, k: usize) -> Option<([f64; 4], f64)> {
+        Some((*self.orientation.get(k)?, self.orientation_error[k]))
+    }
     /// Whether sample `k` missed the error band within the round cap.
     pub fn flagged(&self, k: usize) -> bool {
         self.flagged[k]
@@ -251,6 +277,8 @@ impl Trajectory {
             + self.error.capacity() * size_of::<f64>()
             + (self.position.capacity() + self.target.capacity()) * size_of::<[f64; 3]>()
             + self.flagged.capacity()
+            + self.orientation.capacity() * size_of::<[f64; 4]>()
+            + self.orientation_error.capacity() * size_of::<f64>()
             + (self.motion.positions.capacity() * size_of::<JointRange>())
             + (self.motion.acceleration.capacity() + self.motion.jerk.capacity()) * size_of::<f64>()
             + self.joint_units.capacity() * size_of::<Unit>()
@@ -276,7 +304,12 @@ impl Trajectory {
             .chain(&self.state_v)
             .chain(&self.state_a)
             .all(|v| v.is_finite())
-            && self.error.iter().all(|v| v.is_finite())
+            && self
+                .error
+                .iter()
+                .chain(&self.orientation_error)
+                .chain(self.orientation.iter().flatten())
+                .all(|v| v.is_finite())
             && self.velocity_limit.iter().all(|v| v.is_finite())
             && self
                 .position

@@ -4,8 +4,9 @@
 
 use super::Trajectory;
 
-/// The encoding this build writes: format 1, postcard of [`Trajectory`]'s fields.
-pub const STORED_FORMAT: u32 = 1;
+/// The encoding this build writes: format 2, postcard of [`Trajectory`]'s fields (format
+/// 1 had no orientation columns).
+pub const STORED_FORMAT: u32 = 2;
 
 /// Why stored bytes are not a trajectory.
 #[derive(Debug, thiserror::Error)]
@@ -48,6 +49,12 @@ impl Trajectory {
             (t.velocity_limit.len() == cells, "velocity limits"),
             (t.position.len() == n && t.target.len() == n, "positions"),
             (t.flagged.len() == n, "flags"),
+            (
+                t.orientation.len() == t.orientation_error.len()
+                    && (t.orientation.is_empty() || t.orientation.len() == n)
+                    && t.orientation.is_empty() != t.orientation_band.is_some(),
+                "orientations",
+            ),
             (t.motion.samples == n, "sample count"),
             (t.motion.positions.len() == t.dof, "position limits"),
             (t.motion.acceleration.len() == t.dof, "acceleration limits"),

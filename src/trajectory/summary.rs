@@ -42,6 +42,18 @@ pub struct Summary {
     pub flagged_samples: u64,
     /// Samples within the error band; with `flagged_samples`, every sample.
     pub samples_within_band: u64,
+    /// The orientation errors; `null` when the path asks no orientation. (Never
+    /// skipped: the plan store's encoding is not self-describing.)
+    pub orientation: Option<OrientationErrors>,
+    /// The smallest distance of any joint from its nearer position limit over all
+    /// samples, as a share of that joint's range (0.5: every joint stayed at its middle);
+    /// `null` when no joint has limits.
+    pub min_limit_margin: Option<f64>,
+    /// Total joint travel per joint over the plan, `Σ_k |θ_k − θ_{k−1}|` (rad, m for a
+    /// prismatic joint), base first.
+    pub joint_travel: Vec<f64>,
+    /// The sum of `joint_travel` over the joints.
+    pub total_joint_travel: f64,
     /// Solver rounds over all samples.
     pub rounds: u64,
     /// Forward-kinematics evaluations over all samples (a Jacobian counts as one).
@@ -51,6 +63,24 @@ pub struct Summary {
     pub solve_ms: f64,
     /// Wall time of building and measuring the executable motion (ms).
     pub motion_ms: f64,
+}
+
+/// Orientation errors of a plan whose path asks an orientation.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct OrientationErrors {
+    /// The orientation band of the accept rule (rad): the solver's `orientation_band`.
+    pub orientation_band: f64,
+    /// Largest orientation error over all samples, sample 0 included (rad).
+    pub max_error: f64,
+    /// Mean orientation error over all samples (rad).
+    pub mean_error: f64,
+    /// Largest orientation error in the steady-state window (rad).
+    pub steady_state_max_error: f64,
+    /// Mean orientation error in the steady-state window (rad).
+    pub steady_state_mean_error: f64,
+    /// Samples outside the orientation band.
+    pub samples_outside_band: u64,
 }
 
 /// Error statistics from `from_t` to the end.
@@ -138,6 +168,14 @@ impl Trajectory {
         s.samples_within_band = n as u64 - s.flagged_samples;
         s.steady_state = self.steady_state(steady_from);
         s.steady_state.path_deviation = motion.steady_path_deviation;
+        s.orientation = self
+            .orientation_band
+            .map(|band| self.orientation_errors(band, steady_from));
+        s.min_limit_margin = self.min_limit_margin();
+        s.joint_travel = (0..self.dof)
+            .map(|i| (1..n).map(|k| (self.velocity(k, i) * ts).abs()).sum())
+            .collect();
+        s.total_joint_travel = s.joint_travel.iter().sum();
         if s.flagged_samples > 0 {
             let first = self.flagged.iter().position(|&f| f).unwrap_or(0);
             self.warnings.push(format!(
@@ -151,9 +189,46 @@ impl Trajectory {
         self.summary = s;
     }
 
-    fn steady_state(&self, from_t: f64) -> SteadyState {
+    /// The first sample of the steady-state window from `from_t`.
+    fn steady_start(&self, from_t: f64) -> usize {
         let first = ((from_t / self.sample_interval) - 1e-9).ceil().max(0.0) as usize;
-        let window = first.min(self.len())..self.len();
+        first.min(self.len())
+    }
+
+    fn orientation_errors(&self, band: f64, steady_from: f64) -> OrientationErrors {
+        let e = &self.orientation_error;
+        let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len().max(1) as f64;
+        let steady = &e[self.steady_start(steady_from).min(e.len())..];
+        OrientationErrors {
+            orientation_band: band,
+            max_error: e.iter().copied().fold(0.0, f64::max),
+            mean_error: mean(e),
+            steady_state_max_error: steady.iter().copied().fold(0.0, f64::max),
+            steady_state_mean_error: mean(steady),
+            samples_outside_band: e.iter().filter(|&&v| v > band).count() as u64,
+        }
+    }
+
+    /// The smallest distance from a limit over all samples and limited joints, as a share
+    /// of the joint's range.
+    fn min_limit_margin(&self) -> Option<f64> {
+        let mut margin: Option<f64> = None;
+        for (i, r) in self.motion.positions.iter().enumerate() {
+            let range = r.max - r.min;
+            if !range.is_finite() || range <= 0.0 {
+                continue;
+            }
+            for k in 0..self.len() {
+                let q = self.joints(k)[i];
+                let m = (q - r.min).min(r.max - q) / range;
+                margin = Some(margin.map_or(m, |v| v.min(m)));
+            }
+        }
+        margin
+    }
+
+    fn steady_state(&self, from_t: f64) -> SteadyState {
+        let window = self.steady_start(from_t)..self.len();
         let m = window.len();
         let mut st = SteadyState {
             from_t,

@@ -94,8 +94,19 @@ pub struct SampleBody<'a> {
     pub error: f64,
     /// Velocity limit in force per joint (rad/s, m/s for a prismatic joint).
     pub velocity_limit: &'a [f64],
-    /// Whether the sample missed the error band within the round cap.
+    /// Whether the sample missed the error band (or the orientation band) within the
+    /// round cap.
     pub flagged: bool,
+    /// The tip frame's orientation `[w, x, y, z]` in the base frame; only when the path
+    /// asks an orientation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(value_type = Vec<f64>, required = false))]
+    pub orientation: Option<[f64; 4]>,
+    /// The geodesic angle (rad) between it and the target orientation (ignoring turns
+    /// about a free axis); only when the path asks an orientation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "server", schema(value_type = f64, required = false))]
+    pub orientation_error: Option<f64>,
 }
 
 /// Every sample of a trajectory, serialised one [`SampleBody`] at a time.
@@ -149,6 +160,8 @@ impl Trajectory {
             error: self.error[k],
             velocity_limit: self.velocity_limit(k),
             flagged: self.flagged[k],
+            orientation: self.orientation.get(k).copied(),
+            orientation_error: self.orientation_error.get(k).copied(),
         }
     }
 }

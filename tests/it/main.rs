@@ -18,6 +18,7 @@ mod motion;
 mod openapi;
 mod paper_cases;
 mod planner;
+mod pose;
 mod robots;
 mod serve_binary;
 mod streams;

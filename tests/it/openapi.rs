@@ -69,6 +69,34 @@ fn trajectory_schema_matches_a_real_response() {
     check_object(schemas, &schemas["Plan"], &body, "plan");
     check_object(schemas, &schemas["Sample"], &body["samples"][0], "sample");
     check_object(schemas, &schemas["Summary"], &body["summary"], "summary");
+    // A plan with an orientation has every optional key of a sample, and its summary's
+    // orientation errors.
+    let mut request = paper_case2();
+    request["path"]["orientation"] = serde_json::json!({"type": "hold"});
+    let body: Value = reqwest::blocking::Client::new()
+        .post(server.url("/v1/plans"))
+        .json(&request)
+        .send()
+        .expect("POST")
+        .json()
+        .expect("JSON");
+    let sample = &body["samples"][1];
+    for key in schemas["Sample"]["properties"]
+        .as_object()
+        .expect("props")
+        .keys()
+    {
+        assert!(
+            sample.get(key).is_some(),
+            "sample.{key} is absent with an orientation"
+        );
+    }
+    check_object(
+        schemas,
+        &schemas["OrientationErrors"],
+        &body["summary"]["orientation"],
+        "summary.orientation",
+    );
 }
 
 fn check_object(schemas: &Value, schema: &Value, value: &Value, what: &str) {
@@ -77,10 +105,14 @@ fn check_object(schemas: &Value, schema: &Value, value: &Value, what: &str) {
     for key in obj.keys() {
         assert!(props.contains_key(key), "{what}.{key} is not in the schema");
     }
+    let required: Vec<&str> = schema["required"]
+        .as_array()
+        .map(|r| r.iter().filter_map(Value::as_str).collect())
+        .unwrap_or_default();
     for key in props.keys() {
         assert!(
-            obj.contains_key(key),
-            "{what}.{key} is documented but absent"
+            obj.contains_key(key) || !required.contains(&key.as_str()),
+            "{what}.{key} is documented as required but absent"
         );
     }
     if let Some(r) = props.get("steady_state").and_then(|p| p["$ref"].as_str()) {

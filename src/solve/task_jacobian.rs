@@ -1,0 +1,141 @@
+//! The Jacobian of one sample's task and its residual: three position rows, or, when the
+//! sample asks an orientation, six rows `[J_p; s·J_ω]` with the residual `[e_p; s·e_ω]`
+//! (`s` the rotation scale, `e_ω` the rotation vector to the target). With a free axis
+//! the angular rows are projected onto the plane perpendicular to the tool axis: one of
+//! the six rows is then zero, and the damped solves below treat it exactly as a 5×n
+//! Jacobian would (its equation reads `μ²·y = 0`).
+//!
+//! DLS steps with it and the task-direction projector (`task_space.rs`) is built from it;
+//! the position-only case keeps the 3×3 arithmetic, bit for bit what it was.
+
+use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
+
+/// A task Jacobian at one configuration, with its residual.
+#[derive(Debug, Clone)]
+pub(crate) struct TaskJacobian {
+    /// Position columns (one per joint); also the position part of a pose Jacobian.
+    pub(crate) linear: Vec<Vector3<f64>>,
+    /// Angular columns, scratch for a pose Jacobian.
+    pub(crate) angular: Vec<Vector3<f64>>,
+    /// Pose columns `[J_p; s·J_ω]`, when the task has an orientation.
+    pub(crate) pose: Vec<Vector6<f64>>,
+    /// Whether the rows are the pose's (six) or the position's (three).
+    pub(crate) is_pose: bool,
+    /// The position residual `p_d − p`.
+    pub(crate) residual: Vector3<f64>,
+    /// The pose residual `[p_d − p; s·e_ω]`.
+    pub(crate) pose_residual: Vector6<f64>,
+}
+
+/// `(JJᵀ + μ²I)` from the columns of `J`, the damping added last.
+fn damped_gram<const R: usize>(columns: &[SVector<f64, R>], mu2: f64) -> SMatrix<f64, R, R> {
+    let jjt: SMatrix<f64, R, R> = columns.iter().map(|c| c * c.transpose()).sum();
+    jjt + SMatrix::<f64, R, R>::identity() * mu2
+}
+
+/// `out = Jᵀ·y`, one entry per column.
+fn transpose_times<const R: usize>(
+    columns: &[SVector<f64, R>],
+    y: &SVector<f64, R>,
+    out: &mut [f64],
+) {
+    for (o, c) in out.iter_mut().zip(columns) {
+        *o = c.dot(y);
+    }
+}
+
+/// `J·d`.
+fn times<const R: usize>(columns: &[SVector<f64, R>], d: &[f64]) -> SVector<f64, R> {
+    columns.iter().zip(d).map(|(c, x)| c * *x).sum()
+}
+
+/// `(JJᵀ + μ²I)⁻¹` as [`super::task_space::TaskSpace`] keeps it. One lives in each
+/// solver and is rewritten every sample, so the larger variant stays inline.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum DampedInverse {
+    Position(Matrix3<f64>),
+    Pose(Matrix6<f64>),
+}
+
+impl TaskJacobian {
+    /// Room for `dof` joints.
+    pub(crate) fn new(dof: usize) -> Self {
+        Self {
+            linear: vec![Vector3::zeros(); dof],
+            angular: vec![Vector3::zeros(); dof],
+            pose: vec![Vector6::zeros(); dof],
+            is_pose: false,
+            residual: Vector3::zeros(),
+            pose_residual: Vector6::zeros(),
+        }
+    }
+
+    /// The damped least-squares step `Jᵀ(JJᵀ + μ²I)⁻¹e` into `step`; false when the
+    /// damped matrix does not factor (non-finite input).
+    pub(crate) fn damped_step(&self, mu2: f64, step: &mut [f64]) -> bool {
+        if self.is_pose {
+            let mut a = Matrix6::identity() * mu2;
+            for c in &self.pose {
+                a += c * c.transpose();
+            }
+            let Some(y) = a.cholesky().map(|ch| ch.solve(&self.pose_residual)) else {
+                return false;
+            };
+            transpose_times(&self.pose, &y, step);
+        } else {
+            let mut a = Matrix3::identity() * mu2;
+            for c in &self.linear {
+                a += c * c.transpose();
+            }
+            let Some(y) = a.cholesky().map(|ch| ch.solve(&self.residual)) else {
+                return false;
+            };
+            transpose_times(&self.linear, &y, step);
+        }
+        true
+    }
+
+    /// `(JJᵀ + μ²I)⁻¹`, zero when it does not exist (non-finite input).
+    pub(crate) fn damped_inverse(&self, mu2: f64) -> DampedInverse {
+        if self.is_pose {
+            let inverse = damped_gram(&self.pose, mu2)
+                .cholesky()
+                .map(|c| c.inverse())
+                .unwrap_or_else(Matrix6::zeros);
+            DampedInverse::Pose(inverse)
+        } else {
+            let inverse = damped_gram(&self.linear, mu2)
+                .try_inverse()
+                .unwrap_or_else(Matrix3::zeros);
+            DampedInverse::Position(inverse)
+        }
+    }
+
+    /// `dir ← Jᵀ·inverse·r`: the joint move (damped least squares) that moves the task by
+    /// `r` (its first three entries position, the next three scaled rotation).
+    pub(crate) fn pull(&self, inverse: &DampedInverse, r: &[f64; 6], dir: &mut [f64]) {
+        match inverse {
+            DampedInverse::Position(m) => {
+                transpose_times(&self.linear, &(m * Vector3::new(r[0], r[1], r[2])), dir)
+            }
+            DampedInverse::Pose(m) => transpose_times(&self.pose, &(m * Vector6::from(*r)), dir),
+        }
+    }
+
+    /// `dir ← Jᵀ·inverse·J·dir` (the damped projector onto the task directions); returns
+    /// the new squared length.
+    pub(crate) fn project(&self, inverse: &DampedInverse, dir: &mut [f64]) -> f64 {
+        match inverse {
+            DampedInverse::Position(m) => {
+                let pulled = m * times(&self.linear, dir);
+                transpose_times(&self.linear, &pulled, dir);
+            }
+            DampedInverse::Pose(m) => {
+                let pulled = m * times(&self.pose, dir);
+                transpose_times(&self.pose, &pulled, dir);
+            }
+        }
+        dir.iter().map(|d| d * d).sum()
+    }
+}
