@@ -13,7 +13,11 @@
 //!   over 31 rounds: the `k` crate's Jacobian IK, a minimal DLS, and forward kinematics
 //!   of a minimal chain of 3×3 rotations and of `k`, with each ratio. basplan's times
 //!   there are its plans' own `solve_ms`: the IK work the references do, without the
-//!   executable-motion stage they do not have.
+//!   executable-motion stage they do not have;
+//! * BAS and DLS holding the flange's orientation on the same circle, against `k` with
+//!   the full pose constrained;
+//! * the same circle for 400 s with each redundancy objective: band, limit margin,
+//!   lap-to-lap repeat, joint travel.
 
 #![allow(unsafe_code)] // the counting allocator below must implement GlobalAlloc
 
@@ -257,10 +261,12 @@ fn references_report() {
         tb.push(r.summary().solve_ms);
         eb.push(r.summary().steady_state.max_error);
         flagged += r.summary().flagged_samples;
-        (ek, kfail) = timed(&mut tk, || karm.circle(&targets, &start, settle));
-        (ek_default, _) = timed(&mut tk_default, || {
+        let solved = timed(&mut tk, || karm.circle(&targets, &start, settle));
+        (ek, kfail) = (solved.position, solved.failed);
+        ek_default = timed(&mut tk_default, || {
             karm_default.circle(&targets, &start, settle)
-        });
+        })
+        .position;
         let r = plan(&dls);
         td.push(r.summary().solve_ms);
         ed = r.summary().steady_state.max_error;
@@ -302,7 +308,124 @@ fn references_report() {
     );
 }
 
+/// BAS and DLS holding the flange's orientation on paper case 2, against `k` with the
+/// full pose constrained on the same circle, alternating over 31 rounds (issue 17).
+fn pose_report() {
+    let urdf_path = format!(
+        "{}/tests/data/kuka-iiwa7-r800.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let hold = |solver: serde_json::Value| {
+        task(|v| {
+            v["path"]["orientation"] = serde_json::json!({"type": "hold"});
+            v["solver"] = solver;
+        })
+    };
+    let bas = hold(serde_json::json!({"algorithm": "bas", "seed": 1}));
+    let dls = hold(serde_json::json!({"algorithm": "dls"}));
+    let n = bas.samples();
+    let settle = (n - 1) / 5;
+    let targets: Vec<_> = (0..n).map(|k| bas.target(k)).collect();
+    let start = plan(&bas).joints(0).to_vec();
+    let bands = (bas.error_band(), bas.orientation_band());
+    let karm = reference::KArm::holding(&urdf_path, "joint_ee", bands, 1.0, 100, &start);
+    let rounds = 31;
+    let (mut tb, mut td, mut tk) = (vec![], vec![], vec![]);
+    let (mut eb, mut ob, mut flagged) = (vec![], vec![], 0);
+    let (mut ed, mut od, mut solved) = (0.0, 0.0, reference::Solved::default());
+    for round in 0..rounds {
+        let r = plan(&bas.with_seed(round));
+        tb.push(r.summary().solve_ms);
+        eb.push(r.summary().steady_state.max_error);
+        ob.push(
+            r.summary()
+                .orientation
+                .as_ref()
+                .map_or(f64::NAN, |o| o.steady_state_max_error),
+        );
+        flagged += r.summary().flagged_samples;
+        let r = plan(&dls);
+        td.push(r.summary().solve_ms);
+        ed = r.summary().steady_state.max_error;
+        od = r
+            .summary()
+            .orientation
+            .as_ref()
+            .map_or(f64::NAN, |o| o.steady_state_max_error);
+        solved = timed(&mut tk, || karm.circle(&targets, &start, settle));
+    }
+    let (tb, td, tk) = (median(tb), median(td), median(tk));
+    println!(
+        "== orientation held on paper case 2 ({n} samples; bands {:.0e} m, {:.0e} rad), {rounds} alternating rounds, medians ==",
+        bands.0, bands.1
+    );
+    println!(
+        "BAS hold        {tb:.3} ms (solve)  steady max errors median {:.2e} m, {:.2e} rad; {flagged} flagged over {rounds} seeds",
+        median(eb),
+        median(ob)
+    );
+    println!("DLS hold        {td:.3} ms (solve)  steady max errors {ed:.2e} m, {od:.2e} rad");
+    println!(
+        "k full pose     {tk:.3} ms (full steps)  steady max errors {:.2e} m, {:.2e} rad, {} samples not converged",
+        solved.position, solved.orientation, solved.failed
+    );
+    println!(
+        "BAS / k {:.2}   DLS / k {:.2}   (TRAC-IK, from the issue, not measured here: 63-74 ms)",
+        tb / tk,
+        td / tk
+    );
+}
+
+/// The paper's KUKA circle run for 400 s (13 laps of 30 s) under the constant law, with
+/// each redundancy objective and without (issue 17): what each keeps of the band and of
+/// the limits, how far the joints move from where they were a lap before (from the third
+/// lap on), and what the objective costs in joint travel and time.
+fn redundancy_report() {
+    println!("== the KUKA circle for 400 s (13 laps of 30 s, 2001 samples), constant law ==");
+    println!(
+        "solver objective         flagged  max error   min margin  lap repeat  travel    solve"
+    );
+    for solver in ["bas", "dls"] {
+        for objective in [
+            None,
+            Some("least_motion"),
+            Some("joint_centering"),
+            Some("limit_margin"),
+        ] {
+            let t = task(|v| {
+                v["duration"] = serde_json::json!(400.0);
+                v["path"]["period"] = serde_json::json!(30.0);
+                v["solver"] = serde_json::json!({"algorithm": solver, "seed": 1});
+                if let Some(o) = objective {
+                    v["redundancy"] = serde_json::json!({"objective": o});
+                }
+            });
+            let r = plan(&t);
+            let s = r.summary();
+            let lap = 150;
+            let mut repeat: f64 = 0.0;
+            for k in 2 * lap..r.len() {
+                for (now, before) in r.joints(k).iter().zip(r.joints(k - lap)) {
+                    repeat = repeat.max((now - before).abs().to_degrees());
+                }
+            }
+            println!(
+                "{solver:6} {:16} {:7}  {:.2e} m  {:9.3}   {:8.2}°  {:6.1} rad  {:6.1} ms",
+                objective.unwrap_or("(none)"),
+                s.flagged_samples,
+                s.max_error,
+                s.min_limit_margin.unwrap_or(f64::NAN),
+                repeat,
+                s.total_joint_travel,
+                s.solve_ms
+            );
+        }
+    }
+}
+
 fn benches(c: &mut Criterion) {
+    redundancy_report();
+    pose_report();
     references_report();
     side_by_side_report();
     memory_report();

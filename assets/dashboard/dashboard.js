@@ -63,7 +63,7 @@ function showProblem(problem) {
 // ---- the request editor -------------------------------------------------------------
 
 async function loadPresets() {
-  for (const name of ["case1", "case2", "scara"]) {
+  for (const name of ["case1", "case2", "scara", "pose"]) {
     const resp = await fetch(`/dashboard/examples/${name}.json`);
     state.presets[name] = await resp.text();
   }
@@ -133,6 +133,11 @@ const SUMMARY = [
   ["max_velocity_ratio", "max |velocity| / limit", (s) => s.max_velocity_ratio],
   ["velocity_violations", "velocity-limit violations", (s) => s.velocity_violations],
   ["flagged_samples", "samples outside the error band", (s) => s.flagged_samples],
+  ["max_orientation_error", "max orientation error (rad)", (s) => s.orientation?.max_error],
+  ["steady_max_orientation_error", "steady-state max orientation error (rad)",
+    (s) => s.orientation?.steady_state_max_error],
+  ["min_limit_margin", "closest to a position limit (share of range)", (s) => s.min_limit_margin],
+  ["total_joint_travel", "total joint travel", (s) => s.total_joint_travel],
   ["rms_joint_acceleration", "RMS joint acceleration (rad/s²)", (s) => s.rms_joint_acceleration],
   ["fk_evaluations", "FK evaluations", (s) => s.fk_evaluations],
   ["solve_ms", "solve time (ms)", (s) => s.solve_ms],
@@ -149,7 +154,11 @@ function renderSummary(plan) {
   body.replaceChildren();
   const rows = [["robot", "robot", plan.robot], ["algorithm", "algorithm", plan.algorithm],
     ["samples", "samples", plan.samples.length]];
-  for (const [field, label, get] of SUMMARY) rows.push([field, label, get(plan.summary)]);
+  // A figure the plan does not have (no orientation asked) is left out, not shown empty.
+  for (const [field, label, get] of SUMMARY) {
+    const value = get(plan.summary);
+    if (value != null) rows.push([field, label, value]);
+  }
   for (const [field, label, value] of rows) {
     const tr = body.insertRow();
     tr.insertCell().textContent = label;
@@ -288,6 +297,22 @@ function unitCaption(units) {
   return [...new Set(units && units.length ? units : ["rad"])].join(", ");
 }
 
+/** The orientation error beside the position error, when the plan asks an orientation. */
+function renderOrientation(plan, t, exp) {
+  const o = plan.summary.orientation;
+  $("orientation-figure").hidden = !o;
+  if (!o) {
+    if (state.charts["chart-orientation"]) state.charts["chart-orientation"].destroy();
+    delete state.charts["chart-orientation"];
+    return;
+  }
+  const err = plan.samples.map((s) => (s.orientation_error > 0 ? s.orientation_error : null));
+  const band = plan.samples.map(() => o.orientation_band);
+  chart("chart-orientation", [{ label: "orientation error", stroke: COLORS[3] },
+    { label: `band ${format(o.orientation_band)}`, stroke: "#1a7f37", dash: [6, 4] }],
+  [t, err, band], { y: { distr: 3 } }, "rad", exp);
+}
+
 function render(plan) {
   const switched = !state.plan || state.plan.id !== plan.id;
   state.plan = plan;
@@ -306,6 +331,7 @@ function render(plan) {
   chart("chart-error", [{ label: "error", stroke: COLORS[1] },
     { label: `band ${format(plan.summary.error_band)}`, stroke: "#1a7f37", dash: [6, 4] }],
   [t, err, band], { y: { distr: 3 } }, "m", exp);
+  renderOrientation(plan, t, exp);
   const joints = jointSeries(plan.joint_names, plan.joint_units);
   $("joints-unit").textContent = unitCaption(plan.joint_units);
   chart("chart-joints", joints.series,

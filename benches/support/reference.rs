@@ -7,8 +7,9 @@
 //! * a minimal damped least squares on that chain: the 3×n position Jacobian, a Cholesky
 //!   solve of `JJᵀ + μ²I`, the step `Jᵀy`, stopping at the same tolerance and iteration
 //!   count as basplan's DLS, each sample seeded with the previous solution;
-//! * the `k` crate's `JacobianIkSolver` (a dev-dependency), position only, on the same
-//!   URDF, each sample seeded with the previous solution.
+//! * the `k` crate's `JacobianIkSolver` (a dev-dependency), position only or with the
+//!   full pose constrained, on the same URDF, each sample seeded with the previous
+//!   solution.
 
 use nalgebra::{Cholesky, Matrix3, Rotation3, Vector3};
 
@@ -159,11 +160,14 @@ pub fn minimal_dls(
     worst
 }
 
-/// The `k` crate's Jacobian IK on the same URDF, position only.
+/// The `k` crate's Jacobian IK on the same URDF, position only or with the flange's
+/// orientation held.
 pub struct KArm {
     arm: k::SerialChain<f64>,
     solver: k::JacobianIkSolver<f64>,
     constraints: k::Constraints,
+    /// The orientation every sample asks, when the full pose is constrained.
+    rotation: Option<k::UnitQuaternion<f64>>,
 }
 
 impl KArm {
@@ -183,7 +187,26 @@ impl KArm {
             arm,
             solver: k::JacobianIkSolver::new(distance, f64::INFINITY, multiplier, tries),
             constraints,
+            rotation: None,
         }
+    }
+
+    /// As [`KArm::new`], with all six constraints: every sample also asks the flange's
+    /// orientation at `start`, to within `angle` (rad).
+    pub fn holding(
+        path: &str,
+        tip_joint: &str,
+        (distance, angle): (f64, f64),
+        multiplier: f64,
+        tries: usize,
+        start: &[f64],
+    ) -> Self {
+        let mut arm = Self::new(path, tip_joint, distance, multiplier, tries);
+        arm.solver = k::JacobianIkSolver::new(distance, angle, multiplier, tries);
+        arm.constraints = k::Constraints::default();
+        arm.arm.set_joint_positions_unchecked(start);
+        arm.rotation = Some(arm.arm.end_transform().rotation);
+        arm
     }
 
     /// Tip position at `q` (`k`'s forward kinematics).
@@ -193,17 +216,16 @@ impl KArm {
         Vector3::new(t.x, t.y, t.z)
     }
 
-    /// Solves the targets in order from `start`; returns the largest final error after
-    /// the first `settle` samples and how many samples `k` reported as not converged.
-    pub fn circle(&self, targets: &[Vector3<f64>], start: &[f64], settle: usize) -> (f64, usize) {
+    /// Solves the targets in order from `start`; returns the largest final position
+    /// and orientation errors after the first `settle` samples (m, rad; the latter 0
+    /// without an orientation) and how many samples `k` reported as not converged.
+    pub fn circle(&self, targets: &[Vector3<f64>], start: &[f64], settle: usize) -> Solved {
         use k::InverseKinematicsSolver;
         self.arm.set_joint_positions_unchecked(start);
-        let (mut worst, mut failed) = (0.0f64, 0);
+        let (mut worst, mut turn, mut failed) = (0.0f64, 0.0f64, 0);
+        let rotation = self.rotation.unwrap_or_else(k::UnitQuaternion::identity);
         for (i, t) in targets.iter().enumerate() {
-            let pose = k::Isometry3::from_parts(
-                k::Translation3::new(t.x, t.y, t.z),
-                k::UnitQuaternion::identity(),
-            );
+            let pose = k::Isometry3::from_parts(k::Translation3::new(t.x, t.y, t.z), rotation);
             if self
                 .solver
                 .solve_with_constraints(&self.arm, &pose, &self.constraints)
@@ -212,10 +234,29 @@ impl KArm {
                 failed += 1;
             }
             if i >= settle {
-                let p = self.arm.end_transform().translation.vector;
+                let end = self.arm.end_transform();
+                let p = end.translation.vector;
                 worst = worst.max((Vector3::new(p.x, p.y, p.z) - t).norm());
+                if self.rotation.is_some() {
+                    turn = turn.max(end.rotation.angle_to(&rotation));
+                }
             }
         }
-        (worst, failed)
+        Solved {
+            position: worst,
+            orientation: turn,
+            failed,
+        }
     }
+}
+
+/// What a reference solve of a circle reached.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Solved {
+    /// Largest final position error after the settling samples (m).
+    pub position: f64,
+    /// Largest final orientation error after them (rad).
+    pub orientation: f64,
+    /// Samples the solver reported as not converged.
+    pub failed: usize,
 }

@@ -174,8 +174,14 @@ impl Bas {
     /// weighted by the rotation scale), through the damped pseudo-inverse of the task
     /// Jacobian. A pose task's Jacobian is far from isotropic (a wrist turns the tool
     /// many times faster than it moves it), and directions uniform in joint space then
-    /// leave the weak task directions to be found by chance; these do not, and with them
-    /// eq. 12's antenna `λ = c1·√o` moves the task by about its own error.
+    /// leave the weak task directions to be found by chance; these do not.
+    ///
+    /// The step's length in the task space is `√(2/(πm))` (`m` = 6 dimensions), the mean
+    /// of `|cos|` between a random direction and the error: eq. 12's antenna
+    /// `λ = c1·√o` then reaches, on average, the point along the direction nearest the
+    /// target. (A unit step overshoots it about threefold, so both antennae are worse
+    /// than the beetle and the round fails: ten times the evaluations on the paper's
+    /// circle with the orientation held.)
     fn task_direction(&mut self) {
         let mut r = [0.0; 6];
         loop {
@@ -185,8 +191,9 @@ impl Bas {
                 n2 += *v * *v;
             }
             if n2 > 1e-12 {
-                let inv = 1.0 / n2.sqrt();
-                r.iter_mut().for_each(|v| *v *= inv);
+                let length = (2.0 / (std::f64::consts::PI * r.len() as f64)).sqrt();
+                let scale = length / n2.sqrt();
+                r.iter_mut().for_each(|v| *v *= scale);
                 self.task_space.pull(&r, &mut self.dir);
                 return;
             }

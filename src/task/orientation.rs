@@ -6,6 +6,7 @@
 //! turn about parallel axes (a planar arm) can only turn its tool about that axis, so an
 //! orientation that tilts it is a 422 saying so, not a plan flagged at every sample.
 
+use super::path::Between;
 use super::request::{OrientationKind, PathRequest};
 use crate::kinematics::OrientationGoal;
 use crate::robot::Robot;
@@ -47,6 +48,14 @@ enum Target {
     Samples(Vec<UnitQuaternion<f64>>),
 }
 
+/// The orientation of `qs` at `at`, slerped between points.
+fn between(qs: &[UnitQuaternion<f64>], at: Between) -> UnitQuaternion<f64> {
+    match at {
+        Between::At(i) => qs[i],
+        Between::Along(i, u) => slerp(&qs[i], &qs[i + 1], u),
+    }
+}
+
 /// `a` turned towards `b` by the fraction `u` of the shortest way.
 fn slerp(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, u: f64) -> UnitQuaternion<f64> {
     // Validation keeps consecutive targets short of a half turn, where slerp is undefined.
@@ -59,26 +68,8 @@ impl Orientation {
     pub fn at_progress(&self, tau: f64, ts: f64) -> UnitQuaternion<f64> {
         match &self.target {
             Target::Fixed(q) => *q,
-            Target::Polyline(qs, times) => {
-                let i = times.partition_point(|&ti| ti <= tau);
-                if i == 0 {
-                    qs[0]
-                } else if i == times.len() {
-                    qs[i - 1]
-                } else {
-                    let u = (tau - times[i - 1]) / (times[i] - times[i - 1]);
-                    slerp(&qs[i - 1], &qs[i], u)
-                }
-            }
-            Target::Samples(qs) => {
-                let u = (tau / ts).max(0.0);
-                let k = (u.floor() as usize).min(qs.len() - 1);
-                let frac = u - k as f64;
-                match qs.get(k + 1) {
-                    Some(next) if frac > 0.0 => slerp(&qs[k], next, frac),
-                    _ => qs[k],
-                }
-            }
+            Target::Polyline(qs, times) => between(qs, Between::timed(times, tau)),
+            Target::Samples(qs) => between(qs, Between::sampled(qs.len(), tau, ts)),
         }
     }
 

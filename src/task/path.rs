@@ -58,21 +58,50 @@ pub enum Path {
     Samples(Vec<Vector3<f64>>),
 }
 
+/// Where a path time falls among timed points: on one, or a fraction of the way from
+/// one to the next. Positions interpolate linearly between points, orientations by slerp.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Between {
+    /// At point `i`.
+    At(usize),
+    /// The fraction `u` (in (0, 1)) of the way from point `i` to point `i + 1`.
+    Along(usize, f64),
+}
+
+impl Between {
+    /// Time `t` among points at strictly increasing `times`, held at the first point
+    /// before its time and at the last after its.
+    pub(crate) fn timed(times: &[f64], t: f64) -> Self {
+        let i = times.partition_point(|&ti| ti <= t);
+        if i == 0 {
+            Between::At(0)
+        } else if i == times.len() {
+            Between::At(i - 1)
+        } else {
+            Between::Along(i - 1, (t - times[i - 1]) / (times[i] - times[i - 1]))
+        }
+    }
+
+    /// Path time `tau` among `n` per-sample points, one every `ts`.
+    pub(crate) fn sampled(n: usize, tau: f64, ts: f64) -> Self {
+        let u = (tau / ts).max(0.0);
+        let k = (u.floor() as usize).min(n - 1);
+        let frac = u - k as f64;
+        if k + 1 < n && frac > 0.0 {
+            Between::Along(k, frac)
+        } else {
+            Between::At(k)
+        }
+    }
+}
+
 impl Path {
     /// The target at path time `tau` of a plan sampled every `ts`: as [`Path::at`], and
     /// for per-sample targets the straight line between the two samples around
     /// `tau / ts`.
     pub fn at_progress(&self, tau: f64, ts: f64) -> Vector3<f64> {
         match self {
-            Path::Samples(points) => {
-                let u = (tau / ts).max(0.0);
-                let k = (u.floor() as usize).min(points.len() - 1);
-                let frac = u - k as f64;
-                match points.get(k + 1) {
-                    Some(next) if frac > 0.0 => points[k] + (next - points[k]) * frac,
-                    _ => points[k],
-                }
-            }
+            Path::Samples(points) => lerp(points, Between::sampled(points.len(), tau, ts)),
             _ => self.at(0, tau),
         }
     }
@@ -91,19 +120,17 @@ impl Path {
                 center + a * (radius * c) + b * (radius * s)
             }
             Path::Line { from, to, duration } => from + (to - from) * (t / duration).min(1.0),
-            Path::Polyline { points, times } => {
-                let i = times.partition_point(|&ti| ti <= t);
-                if i == 0 {
-                    points[0]
-                } else if i == times.len() {
-                    points[i - 1]
-                } else {
-                    let u = (t - times[i - 1]) / (times[i] - times[i - 1]);
-                    points[i - 1] + (points[i] - points[i - 1]) * u
-                }
-            }
+            Path::Polyline { points, times } => lerp(points, Between::timed(times, t)),
             Path::Samples(points) => points[k.min(points.len() - 1)],
         }
+    }
+}
+
+/// The point of `points` at `at`, linear between points.
+fn lerp(points: &[Vector3<f64>], at: Between) -> Vector3<f64> {
+    match at {
+        Between::At(i) => points[i],
+        Between::Along(i, u) => points[i] + (points[i + 1] - points[i]) * u,
     }
 }
 

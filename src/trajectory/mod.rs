@@ -14,6 +14,7 @@
 
 mod csv;
 mod stored;
+mod stored_v1;
 mod summary;
 mod wire;
 

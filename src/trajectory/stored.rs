@@ -4,15 +4,17 @@
 
 use super::Trajectory;
 
-/// The encoding this build writes: format 2, postcard of [`Trajectory`]'s fields (format
-/// 1 had no orientation columns).
+/// The encoding this build writes: format 2, postcard of [`Trajectory`]'s fields. It also
+/// reads format 1, which had no orientation columns (`stored_v1.rs`).
 pub const STORED_FORMAT: u32 = 2;
+/// The earlier encoding this build still reads.
+const FORMAT_1: u32 = 1;
 
 /// Why stored bytes are not a trajectory.
 #[derive(Debug, thiserror::Error)]
 pub enum StoredError {
     /// Written by another build's encoding.
-    #[error("stored plan format {0} is not one this build reads (it reads {STORED_FORMAT})")]
+    #[error("stored plan format {0} is not one this build reads (it reads 1 and {STORED_FORMAT})")]
     Format(u32),
     /// Not postcard of a trajectory (truncated or damaged).
     #[error("stored plan does not decode: {0}")]
@@ -33,10 +35,11 @@ impl Trajectory {
     /// has the length the others imply, so that a damaged row is an error here rather than
     /// a panic in a stream later.
     pub fn from_stored(format: u32, bytes: &[u8]) -> Result<Self, StoredError> {
-        if format != STORED_FORMAT {
-            return Err(StoredError::Format(format));
-        }
-        let t: Trajectory = postcard::from_bytes(bytes)?;
+        let t: Trajectory = match format {
+            STORED_FORMAT => postcard::from_bytes(bytes)?,
+            FORMAT_1 => postcard::from_bytes::<super::stored_v1::TrajectoryV1>(bytes)?.into(),
+            other => return Err(StoredError::Format(other)),
+        };
         let n = t.error.len();
         let cells = n * t.dof;
         let checks = [

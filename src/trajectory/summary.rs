@@ -171,10 +171,7 @@ impl Trajectory {
         s.orientation = self
             .orientation_band
             .map(|band| self.orientation_errors(band, steady_from));
-        s.min_limit_margin = self.min_limit_margin();
-        s.joint_travel = (0..self.dof)
-            .map(|i| (1..n).map(|k| (self.velocity(k, i) * ts).abs()).sum())
-            .collect();
+        (s.min_limit_margin, s.joint_travel) = (self.min_limit_margin(), self.joint_travel());
         s.total_joint_travel = s.joint_travel.iter().sum();
         if s.flagged_samples > 0 {
             let first = self.flagged.iter().position(|&f| f).unwrap_or(0);
@@ -209,9 +206,20 @@ impl Trajectory {
         }
     }
 
+    /// Each joint's `Σ_k |θ_k − θ_{k−1}|`.
+    pub(super) fn joint_travel(&self) -> Vec<f64> {
+        (0..self.dof)
+            .map(|i| {
+                (1..self.len())
+                    .map(|k| (self.joints(k)[i] - self.joints(k - 1)[i]).abs())
+                    .sum()
+            })
+            .collect()
+    }
+
     /// The smallest distance from a limit over all samples and limited joints, as a share
     /// of the joint's range.
-    fn min_limit_margin(&self) -> Option<f64> {
+    pub(super) fn min_limit_margin(&self) -> Option<f64> {
         let mut margin: Option<f64> = None;
         for (i, r) in self.motion.positions.iter().enumerate() {
             let range = r.max - r.min;

@@ -149,6 +149,36 @@ try {
   check(count === total && count > plan.samples.length, `plan-as-you-stream delivered ${count} of ${total} setpoints`);
   check((await page.textContent("#live-late")) === "0", "no late setpoints");
 
+  // A position-only plan has no orientation chart.
+  check(await page.evaluate(() => document.getElementById("orientation-figure").hidden
+    && !window.basplan.charts["chart-orientation"]), "no orientation chart without an orientation");
+
+  // The tool's orientation held: its error is plotted beside the position error, against
+  // the plan's own band, and the summary shows the orientation and limit figures.
+  await page.selectOption("#preset", "pose");
+  await page.click("#plan");
+  await page.waitForFunction((id) => {
+    const shown = document.getElementById("plan-id").dataset.id;
+    return shown && shown !== id && window.basplan.charts["chart-orientation"];
+  }, id);
+  const posed = await page.evaluate(() => window.basplan.plan);
+  const o = await page.evaluate(() => window.basplan.charts["chart-orientation"].data);
+  check(o[0].length === posed.samples.length, `the orientation chart plots ${o[0].length} samples`);
+  check(o[1].every((v, k) => v === (posed.samples[k].orientation_error > 0 ? posed.samples[k].orientation_error : null)),
+    "the orientation chart plots the plan's orientation errors");
+  check(o[2].every((b) => b === posed.summary.orientation.orientation_band), "the orientation band is the plan's");
+  check(await page.isVisible("#chart-orientation"), "the orientation chart is visible");
+  const posedShown = await page.$$eval("#summary td[data-field]", (tds) =>
+    Object.fromEntries(tds.map((td) => [td.dataset.field, td.dataset.value])));
+  for (const [k, v] of [["steady_max_orientation_error", posed.summary.orientation.steady_state_max_error],
+    ["min_limit_margin", posed.summary.min_limit_margin], ["total_joint_travel", posed.summary.total_joint_travel]]) {
+    check(Number(posedShown[k]) === v, `summary ${k}: the page shows ${posedShown[k]}, the plan has ${v}`);
+  }
+  await page.selectOption("#preset", "case2");
+  await page.click("#plan");
+  await page.waitForFunction(() => window.basplan.plan && !window.basplan.plan.summary.orientation);
+  check(await page.evaluate(() => document.getElementById("orientation-figure").hidden), "the orientation chart goes with its plan");
+
   // Switching robots: a stream of the KUKA plan in progress, then a URDF SCARA with a
   // prismatic lift is planned. The live panel lets the KUKA stream go, and every caption
   // names the SCARA's units.

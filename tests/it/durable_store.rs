@@ -2,7 +2,8 @@
 //! a gateway resumes its stream after the restart with no gap and no duplicate, the
 //! bounds and first-in-first-out eviction hold across a restart, and a database that is
 //! not one, or is from a newer basplan, stops the start with a message naming the file;
-//! and two replicas on one PostgreSQL serve each other's plans.
+//! a store the previous build wrote (plan format 1) is still read; and two replicas on
+//! one PostgreSQL serve each other's plans.
 
 use crate::support::binary::Binary;
 use crate::support::pg_cluster::Cluster;
@@ -131,6 +132,38 @@ fn bounds_and_eviction_hold_across_a_restart() {
     let server = Binary::start(&["--store", &store_url, "--store-plans", "2"], &[]);
     assert_eq!(listed(&server), expected[..2].to_vec());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `tests/data/store-format1/` holds the database that the build before pose targets
+/// (`4f7ea93`, plan format 1) wrote for `request.json`, and what it answered. This build
+/// reads that plan: the same samples and figures, no orientation, the new figures
+/// computed from its joints, and a stream of it.
+#[test]
+fn a_store_written_by_the_previous_build_stays_readable() {
+    let dir = data_dir("format1");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/store-format1");
+    std::fs::copy(data.join("plans.sqlite3"), dir.join("plans.sqlite3")).expect("copy");
+    let expected: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(data.join("plan.json")).expect("read"))
+            .expect("json");
+    let server = Binary::start(&["--store", &sqlite(&dir)], &[]);
+    let id = expected["id"].as_str().expect("id");
+    let resp = server.get(&format!("/v1/plans/{id}"));
+    assert_eq!(resp.status(), 200);
+    let got: serde_json::Value = resp.json().expect("json");
+    assert_eq!(got["samples"], expected["samples"]);
+    assert_eq!(got["motion"], expected["motion"]);
+    for (key, value) in expected["summary"].as_object().expect("summary") {
+        assert_eq!(&got["summary"][key], value, "summary.{key}");
+    }
+    assert!(got["summary"]["orientation"].is_null());
+    let travel = got["summary"]["total_joint_travel"]
+        .as_f64()
+        .expect("travel");
+    assert!(travel > 0.0);
+    assert!(got["summary"]["min_limit_margin"].as_f64().expect("margin") > 0.0);
+    let stream = server.get(&format!("/v1/plans/{id}/joint_trajectory?interval=0.004"));
+    assert_eq!(stream.status(), 200);
 }
 
 #[test]

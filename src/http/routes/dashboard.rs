@@ -15,6 +15,7 @@ const UPLOT_CSS: &str = include_str!("../../../assets/uplot/uPlot.min.css");
 const CASE1: &str = include_str!("../../../examples/paper-case1-five-link.json");
 const CASE2: &str = include_str!("../../../examples/paper-case2-iiwa7.json");
 const SCARA: &str = include_str!("../../../examples/urdf-scara-lift.json");
+const POSE: &str = include_str!("../../../examples/iiwa7-circle-pose.json");
 
 /// The dashboard routes (outside `/v1`, so the page loads without a token; its API calls
 /// carry the token the operator types).
@@ -33,4 +34,5 @@ pub fn router() -> Router<AppState> {
         .route("/dashboard/examples/case1.json", get(|| asset(JSON, CASE1)))
         .route("/dashboard/examples/case2.json", get(|| asset(JSON, CASE2)))
         .route("/dashboard/examples/scara.json", get(|| asset(JSON, SCARA)))
+        .route("/dashboard/examples/pose.json", get(|| asset(JSON, POSE)))
 }
