@@ -238,6 +238,10 @@ fn references_report() {
     let karm = reference::KArm::new(&urdf_path, "joint_ee", 1e-5, 1.0, 100);
     let karm_default = reference::KArm::new(&urdf_path, "joint_ee", 1e-5, 0.5, 100);
     let (bas, dls) = (bas_task(), dls_task());
+    // BAS with its directions drawn in the task space (the `directions` option).
+    let bas_task_space = task(
+        |v| v["solver"] = serde_json::json!({ "algorithm": "bas", "seed": 1, "error_band": 1e-5, "directions": "task" }),
+    );
     let n = bas.samples();
     let settle = (n - 1) / 5;
     let targets: Vec<_> = (0..n).map(|k| bas.target(k)).collect();
@@ -253,6 +257,7 @@ fn references_report() {
     let (mut tb, mut tk, mut td, mut tm) = (vec![], vec![], vec![], vec![]);
     let (mut tk_default, mut ek_default) = (vec![], 0.0);
     let (mut fb, mut fm, mut fk) = (vec![], vec![], vec![]);
+    let (mut tt, mut et, mut flagged_t, mut evals_t) = (vec![], vec![], 0, vec![]);
     let (mut eb, mut flagged, mut ek, mut kfail, mut ed, mut em) = (vec![], 0, 0.0, 0, 0.0, 0.0);
     let tolerance = 1e-5 * 0.01;
     let fk_calls = 200_000;
@@ -261,6 +266,11 @@ fn references_report() {
         tb.push(r.summary().solve_ms);
         eb.push(r.summary().steady_state.max_error);
         flagged += r.summary().flagged_samples;
+        let r = plan(&bas_task_space.with_seed(round));
+        tt.push(r.summary().solve_ms);
+        et.push(r.summary().steady_state.max_error);
+        evals_t.push(r.summary().fk_evaluations as f64);
+        flagged_t += r.summary().flagged_samples;
         let solved = timed(&mut tk, || karm.circle(&targets, &start, settle));
         (ek, kfail) = (solved.position, solved.failed);
         ek_default = timed(&mut tk_default, || {
@@ -299,6 +309,14 @@ fn references_report() {
         tb / tk,
         tb / tk_default
     );
+    let tt = median(tt);
+    println!(
+        "BAS task dirs   {tt:.3} ms (solve)  steady max error median {:.2e} m (worst {:.2e}), {flagged_t} flagged over {rounds} seeds, FK evals median {:.0}",
+        median(et.clone()),
+        et.iter().copied().fold(0.0, f64::max),
+        median(evals_t)
+    );
+    println!("BAS task / k    {:.2}", tt / tk);
     println!("DLS             {td:.3} ms (solve)  steady max error {ed:.2e} m");
     println!("minimal DLS     {tm:.3} ms  steady max error {em:.2e} m");
     println!("DLS / minimal   {:.2}", td / tm);

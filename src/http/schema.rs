@@ -118,6 +118,8 @@ impl ToSchema for SolverRequest {
             let (own, name) = own_parameters(a);
             schemas.push((branch_name(a), RefOr::T(branch(a, own, &name))));
         }
+        // The schemas the parameter structs refer to (BAS's `directions`).
+        BasRequest::schemas(schemas);
     }
 }
 

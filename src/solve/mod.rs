@@ -25,7 +25,7 @@ mod settings;
 mod task_jacobian;
 mod task_space;
 
-pub use bas::BasRequest;
+pub use bas::{BasRequest, Directions};
 pub use dls::DlsRequest;
 pub use firefly::FireflyRequest;
 pub use ga::GaRequest;

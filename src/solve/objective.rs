@@ -102,6 +102,11 @@ impl<'a> Objective<'a> {
         self
     }
 
+    /// Whether the sample asks an orientation too.
+    pub fn asks_orientation(&self) -> bool {
+        self.orientation.is_some()
+    }
+
     /// Whether searches should keep to the task directions.
     pub fn task_directions(&self) -> bool {
         self.task_directions

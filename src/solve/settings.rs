@@ -480,7 +480,10 @@ mod tests {
     #[test]
     fn names_and_parameters_come_from_the_types() {
         assert_eq!(Algorithm::known(), "bas, dls, ga, pso, firefly, qpso");
-        assert_eq!(Algorithm::Bas.parameters(), ["c1", "c2", "explorations"]);
+        assert_eq!(
+            Algorithm::Bas.parameters(),
+            ["c1", "c2", "explorations", "directions"]
+        );
         assert_eq!(Algorithm::Dls.parameters(), ["damping", "iterations"]);
         let r = SolverRequest::from_object(&json!({})).expect("defaults");
         assert_eq!(r, SolverRequest::default());

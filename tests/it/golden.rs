@@ -40,6 +40,21 @@ fn joint_hash(traj: &basplan::Trajectory) -> u64 {
 /// (request file, solver, joint hash, FK evaluations, flagged samples). `ws` is the
 /// paper's KUKA case with a workspace box that cuts the circle's top.
 const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
+    // BAS's directions drawn in the task space (issue 19's option).
+    (
+        "paper-case1-five-link.json",
+        r#"{"algorithm":"bas","directions":"task","seed":7}"#,
+        0x5d48db41676889f5,
+        7537,
+        0,
+    ),
+    (
+        "paper-case2-iiwa7.json",
+        r#"{"algorithm":"bas","directions":"task","seed":7}"#,
+        0x2fc82d1e0233c52a,
+        7553,
+        0,
+    ),
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"bas","seed":7}"#,
