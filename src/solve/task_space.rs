@@ -1,5 +1,7 @@
-//! The joint directions that move the end effector: the row space of the position
-//! Jacobian, as the damped projector `P = Jᵀ(JJᵀ + μ²I)⁻¹J`.
+//! The joint directions that move the end effector: the row space of the task Jacobian
+//! (the position's, or the pose's when the path asks an orientation), as the damped
+//! projector `P = Jᵀ(JJᵀ + μ²I)⁻¹J`. Its complement `I − P` is the null space a
+//! redundancy objective moves in (`redundancy.rs`).
 //!
 //! A redundant arm reaches a point along a whole family of joint values (the null
 //! space). A search that draws its directions from every joint direction drifts along
