@@ -14,6 +14,7 @@ mod figures;
 mod sample_box;
 mod search;
 
+use crate::kinematics::OrientationGoal;
 use crate::motion::MotionBuilder;
 use crate::solve::Objective;
 use crate::task::Task;
@@ -78,8 +79,11 @@ pub fn plan_with(
     let target0 = task.target(0);
     task.velocity.limits_at(0.0, &mut limit);
     let band = task.accept.error_band;
-    let pose = |q: &[f64], k: usize| Reached::at(task, q, k);
-    let reached = pose(&current, 0);
+    let goal0 = task
+        .orientation()
+        .zip(task.target_orientation(0))
+        .map(|(o, q)| o.goal(&q));
+    let reached = Reached::at(task, &current, goal0.as_ref());
     traj.push(
         &current,
         reached.position,
@@ -119,9 +123,13 @@ pub fn plan_with(
             }
         }
         let target = task.target(k + 1);
+        let goal = task
+            .orientation()
+            .zip(task.target_orientation(k + 1))
+            .map(|(o, q)| o.goal(&q));
         let mut objective = Objective::new(chain, target, &lower, &upper, task.workspace.as_ref());
-        if let (Some(o), Some(q)) = (task.orientation(), task.target_orientation(k + 1)) {
-            objective = objective.with_orientation(o.goal(&q), o.scale());
+        if let (Some(o), Some(goal)) = (task.orientation(), goal) {
+            objective = objective.with_orientation(goal, o.scale());
         }
         // The null space belongs to the redundancy objective when there is one; with an
         // orientation, searches move in the pose's task directions.
@@ -140,7 +148,7 @@ pub fn plan_with(
         )?;
         counters.rounds += found.rounds;
         counters.fk_evaluations += objective.evaluations();
-        let reached = pose(&current, k + 1);
+        let reached = Reached::at(task, &current, goal.as_ref());
         // Flagged by the bands themselves, whatever the accept rule took: a sample
         // accepted because it beat the previous one is outside a band too.
         let outside = reached.outside(task, target);
@@ -194,20 +202,20 @@ struct Reached {
 }
 
 impl Reached {
-    /// The tip at joints `q` of sample `k`.
-    fn at(task: &Task, q: &[f64], k: usize) -> Self {
+    /// The tip at joints `q` of a sample whose orientation goal is `goal`.
+    fn at(task: &Task, q: &[f64], goal: Option<&OrientationGoal>) -> Self {
         let chain = task.robot.chain();
-        match (task.orientation(), task.target_orientation(k)) {
-            (Some(o), Some(target)) => {
+        match goal {
+            Some(goal) => {
                 let (r, position) = chain.frame(q);
-                let angle = o.goal(&target).angle(&r);
+                let angle = goal.angle(&r);
                 let rotation = Rotation3::from_matrix_unchecked(r);
                 Self {
                     position,
                     orientation: Some((UnitQuaternion::from_rotation_matrix(&rotation), angle)),
                 }
             }
-            _ => Self {
+            None => Self {
                 position: chain.position(q),
                 orientation: None,
             },

@@ -33,6 +33,25 @@ fn damped_gram<const R: usize>(columns: &[SVector<f64, R>], mu2: f64) -> SMatrix
     jjt + SMatrix::<f64, R, R>::identity() * mu2
 }
 
+/// `step = Jᵀ(JJᵀ + μ²I)⁻¹e` from the columns of `J` (the damping first, then each
+/// column's product, as DLS always summed them); false when it does not factor.
+fn damped_solve<const R: usize>(
+    columns: &[SVector<f64, R>],
+    e: &SVector<f64, R>,
+    mu2: f64,
+    step: &mut [f64],
+) -> bool {
+    let mut a = SMatrix::<f64, R, R>::identity() * mu2;
+    for c in columns {
+        a += c * c.transpose();
+    }
+    let Some(y) = a.cholesky().map(|ch| ch.solve(e)) else {
+        return false;
+    };
+    transpose_times(columns, &y, step);
+    true
+}
+
 /// `out = Jᵀ·y`, one entry per column.
 fn transpose_times<const R: usize>(
     columns: &[SVector<f64, R>],
@@ -75,25 +94,10 @@ impl TaskJacobian {
     /// damped matrix does not factor (non-finite input).
     pub(crate) fn damped_step(&self, mu2: f64, step: &mut [f64]) -> bool {
         if self.is_pose {
-            let mut a = Matrix6::identity() * mu2;
-            for c in &self.pose {
-                a += c * c.transpose();
-            }
-            let Some(y) = a.cholesky().map(|ch| ch.solve(&self.pose_residual)) else {
-                return false;
-            };
-            transpose_times(&self.pose, &y, step);
+            damped_solve(&self.pose, &self.pose_residual, mu2, step)
         } else {
-            let mut a = Matrix3::identity() * mu2;
-            for c in &self.linear {
-                a += c * c.transpose();
-            }
-            let Some(y) = a.cholesky().map(|ch| ch.solve(&self.residual)) else {
-                return false;
-            };
-            transpose_times(&self.linear, &y, step);
+            damped_solve(&self.linear, &self.residual, mu2, step)
         }
-        true
     }
 
     /// `(JJᵀ + μ²I)⁻¹`, zero when it does not exist (non-finite input).
