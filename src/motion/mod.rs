@@ -54,9 +54,33 @@ impl MotionSpec {
         self.positions.len()
     }
 
-    /// Samples that must be planned before the motion is known on piece `k`.
+    /// Steps after the one into a piece's target whose velocity limits the state it ends
+    /// in must already keep, for joint `i`: one, plus the steps its jerk limit takes to
+    /// build its whole acceleration (`A/J`). A joint at its limit when the limit falls
+    /// must slow down with it, and its jerk limit lets it reach the limit's rate of fall
+    /// (at most `A/2`, `task::dynamics::check_rate`) only after up to `A/(2J)`; aiming
+    /// that far below the step's own limit leaves it the room (twice over) to fall
+    /// behind the limit while it brakes, without passing the limit in force.
+    pub fn lookahead(&self, i: usize) -> usize {
+        let build = self.acceleration[i] / (self.jerk[i] * self.sample_interval);
+        // A zero jerk limit cannot be (validation); an infinite quotient reaches no
+        // further than the plan.
+        1 + build.ceil().clamp(0.0, self.samples as f64) as usize
+    }
+
+    /// Samples that must be planned before the motion is known on piece `k`: its target,
+    /// the sample after (for the target's velocity), and the limits of every step its
+    /// [`MotionSpec::lookahead`] reaches.
     pub fn samples_for_piece(&self, k: usize) -> usize {
-        (k + 3).min(self.samples)
+        (k + 2 + self.widest_lookahead()).min(self.samples)
+    }
+
+    /// The largest [`MotionSpec::lookahead`] of any joint.
+    pub fn widest_lookahead(&self) -> usize {
+        (0..self.dof())
+            .map(|i| self.lookahead(i))
+            .max()
+            .unwrap_or(1)
     }
 }
 

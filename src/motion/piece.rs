@@ -3,9 +3,11 @@
 //!
 //! A sample piece aims at sample `k + 1` with the central-difference velocity and
 //! acceleration of samples `k, k + 1, k + 2` (the last sample: the backward velocity, no
-//! acceleration), each clamped into the limits. Its velocity limit is the lower of the
-//! limits in force on the two steps around its target, so the state it ends in is within
-//! the next step's limit too. Its shape is the quintic that meets both states in exactly
+//! acceleration), each clamped into the limits. Its velocity limit is the lowest of the
+//! limits in force on the step into its target and the steps after it that the joint's
+//! jerk limit needs to brake with a falling limit ([`MotionSpec::lookahead`]), so the
+//! state it ends in is within the next step's limit too, and a joint at a falling limit
+//! slows down in time. Its shape is the quintic that meets both states in exactly
 //! `Ts` (`quintic.rs`) wherever that keeps every limit, which is smooth and follows the
 //! plan closely; elsewhere (a start from rest at full path speed, a step the limits
 //! cannot take in `Ts`) it is a time-synchronised, jerk-limited profile from `rsruckig`
@@ -300,12 +302,14 @@ impl Pieces {
         let last = spec.samples - 1;
         let (q0, q1) = (src.joints(k), src.joints(k + 1));
         let after = (k + 2 <= last).then(|| src.joints(k + 2));
-        let limits = (
-            src.velocity_limit(k + 1),
-            src.velocity_limit((k + 2).min(last)),
-        );
         let max_velocity: Vec<f64> = (0..self.dof)
-            .map(|i| limits.0[i].min(limits.1[i]) * (1.0 - MARGIN))
+            .map(|i| {
+                let through = (k + 1 + spec.lookahead(i)).min(last).max(k + 1);
+                (k + 1..=through)
+                    .map(|j| src.velocity_limit(j)[i])
+                    .fold(f64::INFINITY, f64::min)
+                    * (1.0 - MARGIN)
+            })
             .collect();
         let mut aim = Aim {
             q: q1.to_vec(),

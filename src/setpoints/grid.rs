@@ -24,6 +24,8 @@ pub struct Grid {
     samples: usize,
     stop: f64,
     interval: f64,
+    /// The motion's [`MotionSpec::widest_lookahead`].
+    lookahead: usize,
     /// Setpoints at `m · interval` up to the motion's rest.
     regular: u64,
     /// Whether one more setpoint lands on the instant the motion is at rest.
@@ -41,6 +43,7 @@ impl Grid {
             samples: spec.samples.max(1),
             stop: spec.stop,
             interval,
+            lookahead: spec.widest_lookahead(),
             regular: steps as u64 + 1,
             tail: (end - steps * interval) > SNAP * spec.sample_interval,
         }
@@ -118,14 +121,16 @@ impl Grid {
         }
     }
 
-    /// Samples that must be planned before setpoint `seq` can be computed: the motion's
-    /// state at sample `k` needs samples up to `k + 1` (its piece aims with the sample
-    /// after), a point inside piece `k` up to `k + 2`; the stop needs them all.
+    /// Samples that must be planned before setpoint `seq` can be computed: a point inside
+    /// piece `k` needs those [`MotionSpec::samples_for_piece`] names, the motion's state
+    /// at sample `k` those of piece `k - 1` (it is where that piece ends); the stop needs
+    /// them all.
     pub fn samples_needed(&self, seq: u64) -> usize {
+        let for_piece = |k: usize| (k + 2 + self.lookahead).min(self.samples);
         match self.place(seq) {
             Place::Sample(0) => 1,
-            Place::Sample(k) => (k + 2).min(self.samples),
-            Place::Piece(k, _) => (k + 3).min(self.samples),
+            Place::Sample(k) => for_piece(k - 1),
+            Place::Piece(k, _) => for_piece(k),
             Place::Stop(_) => self.samples,
         }
     }
