@@ -317,6 +317,20 @@ fn references_report() {
         median(evals_t)
     );
     println!("BAS task / k    {:.2}", tt / tk);
+    // The accuracy over more seeds than the timing rounds: flagged samples and the worst
+    // steady-state error of both direction draws, seeds 0 to 50.
+    let seeds = 51;
+    for (name, t) in [("paper's", &bas), ("task", &bas_task_space)] {
+        let (mut flagged, mut worst) = (0, 0.0f64);
+        for seed in 0..seeds {
+            let r = plan(&t.with_seed(seed));
+            flagged += r.summary().flagged_samples;
+            worst = worst.max(r.summary().steady_state.max_error);
+        }
+        println!(
+            "BAS {name:7} dirs {flagged} flagged over {seeds} seeds, worst steady max error {worst:.2e} m"
+        );
+    }
     println!("DLS             {td:.3} ms (solve)  steady max error {ed:.2e} m");
     println!("minimal DLS     {tm:.3} ms  steady max error {em:.2e} m");
     println!("DLS / minimal   {:.2}", td / tm);

@@ -144,11 +144,29 @@ impl DhChain {
     /// skipped unless `full` is set, since a position does not need it.
     #[inline(always)]
     fn walk(&self, q: &[f64], full: bool, mut before_joint: impl FnMut(usize, &Frame)) -> Frame {
+        match self.batch_sin_cos(q) {
+            Some((sin, cos)) => self.walk_with(|i| (sin[i], cos[i]), full, before_joint),
+            None => self.walk_with(
+                |i| sin_cos(q[i] + self.links[i].theta_offset),
+                full,
+                &mut before_joint,
+            ),
+        }
+    }
+
+    /// [`DhChain::walk`] with joint `i`'s `(sin θ, cos θ)` from `sin_cos(i)`.
+    #[inline(always)]
+    fn walk_with(
+        &self,
+        sin_cos: impl Fn(usize) -> (f64, f64),
+        full: bool,
+        mut before_joint: impl FnMut(usize, &Frame),
+    ) -> Frame {
         let mut f = Frame::BASE;
         let last = self.links.len().saturating_sub(1);
-        for (i, (link, &qi)) in self.links.iter().zip(q).enumerate() {
+        for (i, link) in self.links.iter().enumerate() {
             before_joint(i, &f);
-            let y = f.turn_and_shift(link, sin_cos(qi + link.theta_offset));
+            let y = f.turn_and_shift(link, sin_cos(i));
             if full || i < last {
                 f.twist(link, y);
             }
@@ -156,27 +174,34 @@ impl DhChain {
         f
     }
 
+    /// Up to [`BATCH`] joints, the sines and cosines of every joint angle, in one loop
+    /// over a fixed-size array: the kernel has no branches, so the compiler runs it on
+    /// two angles per instruction, the same operations lane for lane (the same bits as
+    /// one joint at a time). `None` for a longer chain.
+    #[inline(always)]
+    fn batch_sin_cos(&self, q: &[f64]) -> Option<([f64; BATCH], [f64; BATCH])> {
+        let mut angle = self.offsets?;
+        for (a, &qi) in angle.iter_mut().zip(q) {
+            *a += qi;
+        }
+        let (mut sin, mut cos) = ([0.0; BATCH], [0.0; BATCH]);
+        for ((s, c), &a) in sin.iter_mut().zip(&mut cos).zip(&angle) {
+            (*s, *c) = sin_cos(a);
+        }
+        Some((sin, cos))
+    }
+
     /// End-effector (last frame origin) position for joint angles `q` (rad).
     /// `q` must hold exactly [`DhChain::dof`] values.
     ///
-    /// Up to [`BATCH`] joints, all the sines and cosines come first, in one loop over a
-    /// fixed-size array: the kernel has no branches, so the compiler runs it on two
-    /// angles per instruction (47 ns for the iiwa against 56 ns one joint at a time).
+    /// Up to [`BATCH`] joints, all the sines and cosines come first
+    /// ([`DhChain::batch_sin_cos`]: 47 ns for the iiwa against 56 ns one joint at a
+    /// time).
     #[inline]
     pub fn position(&self, q: &[f64]) -> Vector3<f64> {
         debug_assert_eq!(q.len(), self.links.len());
-        let [x, y, z] = match &self.offsets {
-            Some(offsets) => {
-                let mut angle = *offsets;
-                for (a, &qi) in angle.iter_mut().zip(q) {
-                    *a += qi;
-                }
-                let (mut sin, mut cos) = ([0.0; BATCH], [0.0; BATCH]);
-                for ((s, c), &a) in sin.iter_mut().zip(&mut cos).zip(&angle) {
-                    (*s, *c) = sin_cos(a);
-                }
-                self.tip_to_base(|i| (sin[i], cos[i]))
-            }
+        let [x, y, z] = match self.batch_sin_cos(q) {
+            Some((sin, cos)) => self.tip_to_base(|i| (sin[i], cos[i])),
             None => self.tip_to_base(|i| sin_cos(q[i] + self.links[i].theta_offset)),
         };
         Vector3::new(x, y, z)
@@ -257,8 +282,16 @@ impl DhChain {
     ) -> Frame {
         debug_assert_eq!(q.len(), self.links.len());
         debug_assert_eq!(columns.len(), self.links.len());
-        // Record each joint's axis in `columns` and its origin on the side.
-        let mut origins = [Vector3::zeros(); MAX_JOINTS];
+        // Record each joint's axis in `columns` and its origin on the side (a short
+        // chain's origins in a short array: zeroing 32 of them was a tenth of the call).
+        let (mut short, mut long);
+        let origins: &mut [Vector3<f64>] = if self.links.len() <= BATCH {
+            short = [Vector3::zeros(); BATCH];
+            &mut short
+        } else {
+            long = [Vector3::zeros(); MAX_JOINTS];
+            &mut long
+        };
         let f = self.walk(q, axes.is_some(), |i, f| {
             columns[i] = f.z;
             origins[i] = f.p;
@@ -266,7 +299,7 @@ impl DhChain {
                 axes[i] = f.z;
             }
         });
-        super::revolute_columns(columns, &origins, f.p, |_| true);
+        super::revolute_columns(columns, origins, f.p, |_| true);
         f
     }
 }

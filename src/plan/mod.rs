@@ -37,6 +37,11 @@ pub fn plan(task: &Task, cancel: &AtomicBool) -> Result<Trajectory, PlanError> {
     plan_with(task, cancel, |_, _| {})
 }
 
+/// Samples between two advances of the plan's executable motion: often enough to keep
+/// what it reads in cache, seldom enough that reading the clock to time it apart from
+/// the solve costs nothing (two clock reads per sample were 9% of a DLS solve).
+const MOTION_BATCH: usize = 64;
+
 /// [`plan`], calling `on_sample(joints, velocity_limit)` as soon as each sample is
 /// accepted (sample 0 first), so that a stream can send setpoints while the plan runs.
 pub fn plan_with(
@@ -94,6 +99,7 @@ pub fn plan_with(
     reached.record(&mut traj);
     on_sample(&current, &limit);
     let mut previous_score = reached.score(task, target0);
+    let mut tip = reached.position;
 
     for k in 0..task.samples - 1 {
         if cancel.load(Ordering::Relaxed) {
@@ -137,18 +143,22 @@ pub fn plan_with(
             objective = objective.in_task_directions();
         }
         theta.copy_from_slice(traj.joints(k));
-        let found = search.sample(
-            &mut objective,
-            k,
-            &theta,
-            (k > 0).then_some(prev.as_slice()),
-            previous_score,
-            &mut current,
-            cancel,
-        )?;
+        let before = search::Before {
+            theta: &theta,
+            previous: (k > 0).then_some(prev.as_slice()),
+            score: previous_score,
+            tip: task.orientation().is_none().then_some(tip),
+        };
+        let found = search.sample(&mut objective, k, &before, &mut current, cancel)?;
         counters.rounds += found.rounds;
         counters.fk_evaluations += objective.evaluations();
-        let reached = Reached::at(task, &current, goal.as_ref());
+        let reached = match objective.known_tip(&current) {
+            Some(position) => Reached {
+                position,
+                orientation: None,
+            },
+            None => Reached::at(task, &current, goal.as_ref()),
+        };
         // Flagged by the bands themselves, whatever the accept rule took: a sample
         // accepted because it beat the previous one is outside a band too.
         let outside = reached.outside(task, target);
@@ -156,9 +166,12 @@ pub fn plan_with(
         reached.record(&mut traj);
         on_sample(&current, &limit);
         previous_score = reached.score(task, target);
-        let motion_started = Instant::now();
-        motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece));
-        motion_time += motion_started.elapsed();
+        tip = reached.position;
+        if (k + 1) % MOTION_BATCH == 0 {
+            let motion_started = Instant::now();
+            motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece));
+            motion_time += motion_started.elapsed();
+        }
     }
     let motion_started = Instant::now();
     motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece));

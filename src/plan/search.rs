@@ -21,6 +21,7 @@
 use super::PlanError;
 use crate::solve::{Budget, Objective, SampleSolver, TaskSpace};
 use crate::task::Task;
+use nalgebra::Vector3;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -65,6 +66,20 @@ pub(crate) struct Found {
     pub fitness: f64,
     /// Solver rounds spent.
     pub rounds: u64,
+}
+
+/// What the search of a sample starts from: the sample before it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Before<'a> {
+    /// The joints of sample `k`, θ_k.
+    pub theta: &'a [f64],
+    /// The joints of sample `k − 1`, when there is one.
+    pub previous: Option<&'a [f64]>,
+    /// What sample `k` scored (see [`Bands::accepts`]).
+    pub score: f64,
+    /// The tip position at θ_k when only positions count (with an orientation, the
+    /// frame is needed and recomputed).
+    pub tip: Option<Vector3<f64>>,
 }
 
 /// One sample's search: the solver, the task's rule, and scratch space.
@@ -172,28 +187,24 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Searches sample `k + 1`, after `theta` (the joints of sample `k`, `previous`
-    /// before that) in `objective`'s box, leaving the joints found in `current`.
-    /// `previous_score` is what the sample before scored (see [`Bands::beats`]).
-    #[allow(clippy::too_many_arguments)]
+    /// Searches sample `k + 1`, after `before`, in `objective`'s box, leaving the joints
+    /// found in `current`.
     pub(crate) fn sample(
         &mut self,
         objective: &mut Objective<'_>,
         k: usize,
-        theta: &[f64],
-        previous: Option<&[f64]>,
-        previous_score: f64,
+        before: &Before<'_>,
         current: &mut [f64],
         cancel: &AtomicBool,
     ) -> Result<Found, PlanError> {
-        let mut found =
-            self.task_stage(objective, theta, previous, previous_score, current, cancel)?;
+        let mut found = self.task_stage(objective, before, current, cancel)?;
         if self.task.redundancy.is_some() && self.bands.hold(objective, current, found.fitness) {
             let share = self
                 .task
                 .law()
                 .speed_share(self.task.time(k), self.task.time(k + 1));
-            found.fitness = self.redundancy_stage(objective, theta, current, found.fitness, share);
+            found.fitness =
+                self.redundancy_stage(objective, before.theta, current, found.fitness, share);
         }
         Ok(found)
     }
@@ -202,12 +213,16 @@ impl<'a> Search<'a> {
     fn task_stage(
         &mut self,
         objective: &mut Objective<'_>,
-        theta: &[f64],
-        previous: Option<&[f64]>,
-        previous_score: f64,
+        before: &Before<'_>,
         current: &mut [f64],
         cancel: &AtomicBool,
     ) -> Result<Found, PlanError> {
+        let Before {
+            theta,
+            previous,
+            score: previous_score,
+            tip,
+        } = *before;
         // The search starts inside the box. The paper's box holds θ_k; the acceleration
         // bound may not (a joint moving fast cannot stop within one step).
         let prediction = previous.filter(|_| self.task.predict);
@@ -215,8 +230,12 @@ impl<'a> Search<'a> {
         if let (true, Some(prev)) = (self.smooth, prediction) {
             predict(theta, prev, current);
         }
-        objective.clamp_into_box(current);
-        let mut fitness = objective.fitness(current);
+        let moved = objective.clamp_into_box(current);
+        // Where the search starts at θ_k itself, its tip is known.
+        let mut fitness = match tip {
+            Some(p) if !moved && !self.smooth => objective.price_known(&p),
+            _ => objective.fitness(current),
+        };
         if let (false, Some(prev)) = (self.smooth, prediction) {
             // The paper's law: the prediction only where it is closer to the target.
             predict(theta, prev, &mut self.best);
@@ -234,7 +253,9 @@ impl<'a> Search<'a> {
         }
         let accept = &self.task.accept;
         let mut found = Found { fitness, rounds: 0 };
-        let started = Instant::now();
+        // The clock is read only for a time budget (a read per sample was 3% of a DLS
+        // plan).
+        let started = matches!(accept.budget, Some(Budget::Time(_))).then(Instant::now);
         for attempt in 0..accept.max_rounds {
             // Also between rounds: one sample of a large population can take seconds.
             if attempt > 0 && cancel.load(Ordering::Relaxed) {
@@ -250,7 +271,7 @@ impl<'a> Search<'a> {
             let done = match accept.budget {
                 None => self.bands.accepts(objective, current, f, previous_score),
                 Some(Budget::Evaluations(n)) => objective.evaluations() >= n,
-                Some(Budget::Time(t)) => started.elapsed() >= t,
+                Some(Budget::Time(t)) => started.is_some_and(|s| s.elapsed() >= t),
             };
             if done || (!improved && self.solver.is_deterministic()) {
                 break;

@@ -7,7 +7,7 @@
 //! here once.
 
 use super::task_jacobian::TaskJacobian;
-use crate::kinematics::{Chain, OrientationGoal};
+use crate::kinematics::{Chain, MAX_JOINTS, OrientationGoal};
 use nalgebra::{Matrix3, Vector3};
 
 /// Added to the fitness of a point outside the workspace. Larger than any squared
@@ -57,6 +57,16 @@ pub struct Objective<'a> {
     evaluations: u64,
     task_directions: bool,
     orientation: Option<Weighted>,
+    last: LastTip,
+}
+
+/// The joints of the last single position evaluation and the tip they put it at, so that
+/// the plan's report of the joints a search ends on (most often the last point it
+/// evaluated) needs no second evaluation.
+#[derive(Debug)]
+struct LastTip {
+    joints: [f64; MAX_JOINTS],
+    tip: Option<Vector3<f64>>,
 }
 
 /// An orientation goal and the weight of its error (m/rad).
@@ -84,6 +94,10 @@ impl<'a> Objective<'a> {
             evaluations: 0,
             task_directions: false,
             orientation: None,
+            last: LastTip {
+                joints: [0.0; MAX_JOINTS],
+                tip: None,
+            },
         }
     }
 
@@ -141,17 +155,37 @@ impl<'a> Objective<'a> {
         self.price(p) + turn * turn
     }
 
+    /// Fitness of joints whose tip is already known to be at `p` (no evaluation): the
+    /// same number [`Objective::fitness`] gives them, when only positions count.
+    #[inline]
+    pub fn price_known(&self, p: &Vector3<f64>) -> f64 {
+        debug_assert!(self.orientation.is_none());
+        self.price(p)
+    }
+
     /// Fitness of `q` (one forward-kinematics evaluation).
     #[inline]
     pub fn fitness(&mut self, q: &[f64]) -> f64 {
         self.evaluations += 1;
         match &self.orientation {
-            None => self.price(&self.chain.position(q)),
+            None => {
+                let p = self.chain.position(q);
+                self.last.joints[..q.len()].copy_from_slice(q);
+                self.last.tip = Some(p);
+                self.price(&p)
+            }
             Some(w) => {
                 let (r, p) = self.chain.frame(q);
                 self.price_frame(w, &r, &p)
             }
         }
+    }
+
+    /// The tip position at `q` when it was the last point [`Objective::fitness`]
+    /// evaluated (bit for bit) and only positions count: what [`Chain::position`] gives.
+    pub fn known_tip(&self, q: &[f64]) -> Option<Vector3<f64>> {
+        let same = |a: &[f64]| a.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits());
+        self.last.tip.filter(|_| same(&self.last.joints[..q.len()]))
     }
 
     /// Fitness of `a` and of `b` (two forward-kinematics evaluations, side by side when
@@ -175,12 +209,16 @@ impl<'a> Objective<'a> {
         ((self.target - p).norm(), turn)
     }
 
-    /// `q = R(q)`: clamped into the box (eq. 10).
+    /// `q = R(q)`: clamped into the box (eq. 10); whether that moved it.
     #[inline]
-    pub fn clamp_into_box(&self, q: &mut [f64]) {
+    pub fn clamp_into_box(&self, q: &mut [f64]) -> bool {
+        let mut moved = false;
         for ((q, &lo), &hi) in q.iter_mut().zip(self.lower).zip(self.upper) {
-            *q = q.max(lo).min(hi);
+            let inside = q.max(lo).min(hi);
+            moved |= inside != *q;
+            *q = inside;
         }
+        moved
     }
 
     /// `out = R(base + scale·dir)`: a point along `dir`, clamped into the box (eq. 10).
