@@ -4,16 +4,18 @@
 //! * library: one thread per core, each validating the parsed request into a task and
 //!   planning it, in a loop;
 //! * HTTP: the real server on 127.0.0.1 (default settings: one solve worker per core),
-//!   and one keep-alive client connection per core, each POSTing the request and reading
-//!   the whole JSON answer, in a loop. The client is a few lines over `TcpStream`, so
-//!   that its own CPU time, taken from the same cores, stays small.
+//!   and two keep-alive client connections per worker (`BENCH_CONNECTIONS` sets their
+//!   number), each POSTing the request and reading the whole JSON answer, in a loop. The
+//!   client is a few lines over `TcpStream`, so that its own CPU time, taken from the
+//!   same cores, stays small.
 //!
 //! * HTTP, summary only: the same, POSTing to `/v1/plans?fields=summary` (the plan is
 //!   stored whole; the answer leaves out the samples).
 //!
 //! The three phases alternate twice (library, HTTP, summary, then again) for `BENCH_SECS`
 //! seconds each (default 8) so that drift of the machine shows up as a spread rather
-//! than a bias. Prints plans/s, the ratios to the library, and p50/p99 latency of each.
+//! than a bias. Prints plans/s, the ratios to the library, p50/p99 latency, and the
+//! process's CPU time per plan and share of the cores busy in each phase.
 //!
 //! Run: `cargo bench --bench http`.
 
@@ -27,7 +29,7 @@ mod load;
 
 use basplan::http::Config;
 use basplan::{Limits, PlanRequest, RobotLibrary};
-use load::{percentile, post_plans, run_phase};
+use load::{percentile, post_plans, process_cpu_seconds, run_phase};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
@@ -45,10 +47,14 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(8.0);
-    let cores = std::env::var("BENCH_CONNECTIONS")
+    let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+    // Two client connections per solve worker by default: a closed loop of one per worker
+    // leaves each worker idle for its client's whole round trip, which measures the
+    // loop's latency rather than what the server can serve.
+    let connections = std::env::var("BENCH_CONNECTIONS")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
+        .unwrap_or(2 * cores);
     let text = request_text();
     let library = Arc::new(RobotLibrary::built_in().expect("robots"));
     let request = PlanRequest::from_json(&text).expect("request");
@@ -72,7 +78,7 @@ fn main() {
     let summary_work = post_plans(addr, "/v1/plans?fields=summary", &text);
 
     println!(
-        "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} cores; {secs} s per phase"
+        "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} cores: {cores} library threads, {cores} solve workers, {connections} client connections; {secs} s per phase"
     );
     let (mut lib_n, mut http_n, mut http_fail) = (0u64, 0u64, 0u64);
     let (mut lib_lat, mut http_lat) = (Vec::new(), Vec::new());
@@ -82,21 +88,31 @@ fn main() {
     let mut summary_rates = Vec::new();
     // A short warm-up of both paths (page faults, connection set-up, branch predictors).
     run_phase(cores, 1.0, lib_work.clone());
-    run_phase(cores, 1.0, http_work.clone());
-    run_phase(cores, 1.0, summary_work.clone());
+    run_phase(connections, 1.0, http_work.clone());
+    run_phase(connections, 1.0, summary_work.clone());
+    // CPU time of the whole process (server, client and library threads) per plan, and
+    // the share of the cores busy, per phase.
+    let mut cpu = [(0.0, 0u64); 3];
+    let mut measured = |phase: usize, work: &dyn Fn() -> (u64, Vec<std::time::Duration>, u64)| {
+        let before = process_cpu_seconds();
+        let out = work();
+        cpu[phase].0 += process_cpu_seconds() - before;
+        cpu[phase].1 += out.0;
+        out
+    };
     for round in 1..=2 {
-        let (n, lat, _) = run_phase(cores, secs, lib_work.clone());
+        let (n, lat, _) = measured(0, &|| run_phase(cores, secs, lib_work.clone()));
         let lib_rate = n as f64 / secs;
         lib_n += n;
         lib_t += secs;
         lib_lat.extend(lat);
-        let (n, lat, fail) = run_phase(cores, secs, http_work.clone());
+        let (n, lat, fail) = measured(1, &|| run_phase(connections, secs, http_work.clone()));
         let http_rate = n as f64 / secs;
         http_n += n;
         http_t += secs;
         http_fail += fail;
         http_lat.extend(lat);
-        let (n, lat, fail) = run_phase(cores, secs, summary_work.clone());
+        let (n, lat, fail) = measured(2, &|| run_phase(connections, secs, summary_work.clone()));
         let summary_rate = n as f64 / secs;
         summary_n += n;
         summary_fail += fail;
@@ -108,6 +124,14 @@ fn main() {
         );
         rates.push(http_rate / lib_rate);
         summary_rates.push(summary_rate / lib_rate);
+    }
+    let busy = cores as f64 * 2.0 * secs;
+    for (name, (seconds, plans)) in ["library", "HTTP", "summary"].iter().zip(cpu) {
+        println!(
+            "{name:8} CPU {:.3} ms per plan (the whole process), cores {:.0}% busy",
+            seconds / plans.max(1) as f64 * 1e3,
+            100.0 * seconds / busy
+        );
     }
     let metric = |name: &str| server.metric(name);
     println!(

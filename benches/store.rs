@@ -19,6 +19,8 @@
 #[path = "../tests/it/support/server.rs"]
 mod server;
 
+// Shared with the HTTP bench, which also reads the process's CPU time.
+#[allow(dead_code)]
 #[path = "support/load.rs"]
 mod load;
 

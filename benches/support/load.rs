@@ -44,6 +44,23 @@ pub fn run_phase(
     (all.len() as u64, all, failures.load(Ordering::Relaxed))
 }
 
+/// CPU time this process has used so far (user and system, s), from `/proc/self/stat`
+/// (clock ticks of 10 ms; a phase of seconds on every core reads it to about 1%). 0
+/// where there is no such file.
+pub fn process_cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // The fields after the command name (which is in parentheses and may hold spaces):
+    // utime and stime are the 12th and 13th of them.
+    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
+    let ticks: Vec<f64> = after
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    ticks.iter().sum::<f64>() / 100.0
+}
+
 pub fn percentile(sorted: &[Duration], p: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -52,16 +69,24 @@ pub fn percentile(sorted: &[Duration], p: f64) -> f64 {
     sorted[i].as_secs_f64() * 1e3
 }
 
+/// A client connection and the buffers it reads into, kept between exchanges so that the
+/// client allocates (and the kernel maps and zeroes) nothing per request.
+pub struct Connection {
+    stream: TcpStream,
+    buf: Vec<u8>,
+    chunk: Vec<u8>,
+}
+
 /// Sends one request on a keep-alive connection and reads the whole answer; true on a 2xx.
-pub fn exchange(stream: &mut std::net::TcpStream, request: &[u8]) -> bool {
+pub fn exchange(conn: &mut Connection, request: &[u8]) -> bool {
     use std::io::{Read, Write};
+    let Connection { stream, buf, chunk } = conn;
     if stream.write_all(request).is_err() {
         return false;
     }
-    let mut buf = Vec::with_capacity(128 << 10);
-    let mut chunk = vec![0u8; 64 << 10];
+    buf.clear();
     let head_end = loop {
-        match stream.read(&mut chunk) {
+        match stream.read(chunk) {
             Ok(0) | Err(_) => return false,
             Ok(n) => buf.extend_from_slice(&chunk[..n]),
         }
@@ -79,7 +104,7 @@ pub fn exchange(stream: &mut std::net::TcpStream, request: &[u8]) -> bool {
         return false;
     };
     while buf.len() < head_end + len {
-        match stream.read(&mut chunk) {
+        match stream.read(chunk) {
             Ok(0) | Err(_) => return false,
             Ok(n) => buf.extend_from_slice(&chunk[..n]),
         }
@@ -96,7 +121,7 @@ pub fn post_plans(
     text: &str,
 ) -> impl Fn() -> bool + Clone + Send + Sync + 'static {
     thread_local! {
-        static CONNS: RefCell<HashMap<SocketAddr, TcpStream>> = RefCell::new(HashMap::new());
+        static CONNS: RefCell<HashMap<SocketAddr, Connection>> = RefCell::new(HashMap::new());
     }
     let raw = format!(
         "POST {target} HTTP/1.1\r\nHost: bench\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{text}",
@@ -106,9 +131,13 @@ pub fn post_plans(
         CONNS.with(|c| {
             let mut conns = c.borrow_mut();
             let stream = conns.entry(addr).or_insert_with(|| {
-                let s = TcpStream::connect(addr).expect("connect");
-                s.set_nodelay(true).expect("nodelay");
-                s
+                let stream = TcpStream::connect(addr).expect("connect");
+                stream.set_nodelay(true).expect("nodelay");
+                Connection {
+                    stream,
+                    buf: Vec::with_capacity(128 << 10),
+                    chunk: vec![0u8; 64 << 10],
+                }
             });
             let ok = exchange(stream, raw.as_bytes());
             if !ok {

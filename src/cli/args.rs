@@ -190,9 +190,13 @@ pub(crate) struct ServeArgs {
     /// Address to listen on.
     #[arg(long, env = "BASPLAN_BIND", default_value = "127.0.0.1:8080")]
     pub(crate) bind: SocketAddr,
-    /// Concurrent solves (default: the number of cores); more are refused with 503.
+    /// Concurrent solves (default: the number of cores).
     #[arg(long, env = "BASPLAN_WORKERS", value_parser = clap::value_parser!(u16).range(1..=1024))]
     pub(crate) workers: Option<u16>,
+    /// Plans and comparisons that may wait for a worker when all are busy (default: one
+    /// per worker); more are refused with 503. Streams never wait.
+    #[arg(long, env = "BASPLAN_QUEUE", value_parser = clap::value_parser!(u16).range(0..=4096))]
+    pub(crate) queue: Option<u16>,
     /// Bearer token required on /v1/*; prefer the environment variable to the flag,
     /// which other users can see in the process list.
     #[arg(long, env = "BASPLAN_TOKEN", hide_env_values = true)]
@@ -295,6 +299,10 @@ impl ServeArgs {
         Ok(http::Config {
             bind: self.bind,
             workers: self.workers.map_or(defaults.workers, usize::from),
+            queue: self.queue.map_or(
+                self.workers.map_or(defaults.queue, usize::from),
+                usize::from,
+            ),
             limits: Limits {
                 max_samples: self.max_samples,
                 max_rounds: self.max_rounds,

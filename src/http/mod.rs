@@ -48,8 +48,11 @@ use utoipa_axum::routes;
 pub struct Config {
     /// Address to listen on.
     pub bind: SocketAddr,
-    /// Concurrent solves; one more is refused with 503.
+    /// Concurrent solves.
     pub workers: usize,
+    /// Plans and comparisons that may wait for a worker when all are busy; one more is
+    /// refused with 503 (streams never wait).
+    pub queue: usize,
     /// Per-request caps (samples, rounds, explorations, iterations).
     pub limits: Limits,
     /// Largest request body (bytes).
@@ -83,6 +86,7 @@ impl Default for Config {
         Self {
             bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
             workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            queue: std::thread::available_parallelism().map_or(2, |n| n.get()),
             limits: Limits {
                 // JSON of a 7-joint sample is about 400 bytes: 100,000 samples is 40 MB.
                 max_samples: 100_000,
@@ -142,6 +146,7 @@ impl AppState {
         Ok(Self {
             pool: Arc::new(pool::SolvePool::new(
                 config.workers,
+                config.queue,
                 config.solve_timeout,
                 metrics.clone(),
             )),

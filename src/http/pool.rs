@@ -1,17 +1,23 @@
 //! Solves (and comparisons) off the async runtime. A solve is CPU work of milliseconds to minutes; run on
 //! the runtime's threads it would stall every other connection. Each solve takes a
-//! permit (the worker count) or is refused at once with 503, so a burst never queues
-//! without bound; it then runs on the blocking pool while the handler awaits it.
+//! permit (the worker count) and runs on the blocking pool while the handler awaits it.
+//! When every worker is busy, a plan or a comparison waits in a bounded queue (`queue`
+//! places, first come first served) and the worker that finishes a job takes the next
+//! one from the queue on the same thread, so a loaded server never idles between jobs
+//! for a wake-up; past the queue it is refused at once with 503, so a burst never queues
+//! without bound. A stream, which must answer before its work starts, never queues.
 //!
 //! The handler future owns a [`CancelOnDrop`]. When the client disconnects, hyper drops
-//! that future; when the time limit passes, the timeout drops the wait. Either way the
-//! guard raises the planner's cancellation flag and the solve stops within one sample,
-//! freeing its worker.
+//! that future; when the time limit passes (counted from the request, its wait in the
+//! queue included), the timeout drops the wait. Either way the guard raises the
+//! planner's cancellation flag and the solve stops within one sample (a queued one as
+//! soon as a worker takes it), freeing its worker.
 
 use super::metrics::Metrics;
 use crate::{PlanError, Task, Trajectory};
-use std::sync::Arc;
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
@@ -31,13 +37,71 @@ pub enum SolveError {
     Internal(String),
 }
 
-/// A bounded set of solve workers.
+/// A bounded set of solve workers, and a bounded queue of jobs waiting for one.
 #[derive(Debug)]
 pub struct SolvePool {
     permits: Arc<Semaphore>,
+    queue: Arc<Queue>,
     workers: usize,
     timeout: Duration,
     metrics: Arc<Metrics>,
+}
+
+/// A job waiting for a worker: it runs the job on the calling thread and returns the
+/// sending of its result.
+type Queued = Box<dyn FnOnce() -> Reply + Send>;
+/// Sends a finished job's result to whoever waits for it.
+type Reply = Box<dyn FnOnce() + Send>;
+
+/// The jobs waiting for a worker. Its lock is held whenever a worker's permit is taken
+/// from the queue's side or given back, so a job is queued only while every permit is
+/// out, and a worker gives its permit back only when the queue is empty: no job waits
+/// while a worker is free.
+struct Queue {
+    jobs: Mutex<VecDeque<Queued>>,
+    places: usize,
+}
+
+impl std::fmt::Debug for Queue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Queue")
+            .field("places", &self.places)
+            .finish()
+    }
+}
+
+impl Queue {
+    fn jobs(&self) -> std::sync::MutexGuard<'_, VecDeque<Queued>> {
+        // A job never runs under the lock, so a poisoned lock still holds a sound queue.
+        self.jobs.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// On a worker that has finished a job: takes the next queued job (or, when there is
+    /// none, gives the permit back), then sends the finished job's `reply`, then runs
+    /// the next job and does the same, until the queue is empty. The next job is taken
+    /// before the reply goes out, so that a client answered at once and asking again
+    /// finds the place that job left in the queue.
+    fn work(&self, permit: OwnedSemaphorePermit, mut reply: Reply) {
+        let mut permit = Some(permit);
+        loop {
+            let next = {
+                let mut jobs = self.jobs();
+                let next = jobs.pop_front();
+                if next.is_none() {
+                    drop(permit.take());
+                }
+                next
+            };
+            reply();
+            let Some(job) = next else {
+                return;
+            };
+            // Each queued job catches its own panic (`run_job`); this is belt and
+            // braces, so that the worker always goes on and frees its permit.
+            reply = std::panic::catch_unwind(std::panic::AssertUnwindSafe(job))
+                .unwrap_or_else(|_| Box::new(|| {}));
+        }
+    }
 }
 
 /// Raises the flag when dropped, i.e. when nobody waits for the solve any more.
@@ -50,19 +114,24 @@ impl Drop for CancelOnDrop {
 }
 
 impl SolvePool {
-    /// A pool of `workers` concurrent solves, each stopped after `timeout`.
-    pub fn new(workers: usize, timeout: Duration, metrics: Arc<Metrics>) -> Self {
+    /// A pool of `workers` concurrent solves and `queue` places for jobs waiting for one,
+    /// each stopped `timeout` after it was asked for.
+    pub fn new(workers: usize, queue: usize, timeout: Duration, metrics: Arc<Metrics>) -> Self {
         Self {
             permits: Arc::new(Semaphore::new(workers)),
+            queue: Arc::new(Queue {
+                jobs: Mutex::default(),
+                places: queue,
+            }),
             workers,
             timeout,
             metrics,
         }
     }
 
-    /// Whether a solve would be accepted now.
+    /// Whether a solve would be accepted now (by a worker or a place in the queue).
     pub fn has_capacity(&self) -> bool {
-        self.permits.available_permits() > 0
+        self.permits.available_permits() > 0 || self.queue.jobs().len() < self.queue.places
     }
 
     /// Takes a worker for a job to be started later, or refuses at once when all are
@@ -74,11 +143,58 @@ impl SolvePool {
                 workers: self.workers,
             });
         };
-        Ok(Reservation {
-            permit,
+        Ok(self.reservation(permit))
+    }
+
+    fn reservation(&self, permit: OwnedSemaphorePermit) -> Reservation {
+        Reservation {
+            permit: Some(permit),
+            queue: self.queue.clone(),
             timeout: self.timeout,
             metrics: self.metrics.clone(),
-        })
+        }
+    }
+
+    /// Runs `job` on a free worker, or queues it for the next one, or refuses it at once
+    /// when the queue is full too.
+    async fn queued<R: Send + 'static>(
+        &self,
+        job: impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static,
+    ) -> Result<R, SolveError> {
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        let flag = Arc::new(AtomicBool::new(false));
+        {
+            let mut jobs = self.queue.jobs();
+            if let Ok(permit) = self.permits.clone().try_acquire_owned() {
+                drop(jobs);
+                return self.reservation(permit).run(job).await;
+            }
+            if jobs.len() >= self.queue.places {
+                drop(jobs);
+                self.metrics.solve_rejected();
+                return Err(SolveError::Busy {
+                    workers: self.workers,
+                });
+            }
+            let (span, metrics, job_flag) =
+                (tracing::Span::current(), self.metrics.clone(), flag.clone());
+            jobs.push_back(Box::new(move || {
+                let result = {
+                    let _span = span.enter();
+                    run_job(&metrics, &job_flag, job)
+                };
+                // A result nobody waits for any more (gone or timed out) is dropped.
+                Box::new(move || drop(tx.send(result)))
+            }));
+        }
+        let guard = CancelOnDrop(flag);
+        let outcome = tokio::time::timeout(self.timeout, rx).await;
+        drop(guard);
+        finish_wait(
+            &self.metrics,
+            self.timeout,
+            outcome.map(|r| r.map_err(|_| "the worker dropped it".to_owned())),
+        )
     }
 
     /// Plans `task` on a worker, or refuses at once when all are busy, then runs `finish`
@@ -89,23 +205,81 @@ impl SolvePool {
         task: Task,
         finish: impl FnOnce(Trajectory) -> R + Send + 'static,
     ) -> Result<R, SolveError> {
-        self.reserve()?.solve(task, |_, _| {}, finish).await
+        self.queued(solve_job(self.metrics.clone(), task, |_, _| {}, finish))
+            .await
     }
 
-    /// Runs any cancellable CPU job on a worker, or refuses at once when all are busy.
+    /// Runs any cancellable CPU job on a worker, queued like a plan when all are busy.
     /// The job must watch the flag: it is raised when nobody waits for the result.
     pub async fn run<R: Send + 'static>(
         &self,
         job: impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static,
     ) -> Result<R, SolveError> {
-        self.reserve()?.run(job).await
+        self.queued(job).await
+    }
+}
+
+/// The job of planning `task`, calling `on_sample` for each accepted sample, then
+/// `finish` on the trajectory; a non-finite plan is an internal error, never output.
+fn solve_job<R: Send + 'static>(
+    metrics: Arc<Metrics>,
+    task: Task,
+    mut on_sample: impl FnMut(&[f64], &[f64]) + Send + 'static,
+    finish: impl FnOnce(Trajectory) -> R + Send + 'static,
+) -> impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static {
+    move |flag| {
+        let started = Instant::now();
+        match crate::plan_with(&task, flag, &mut on_sample) {
+            Ok(traj) if !traj.is_finite() => Err(SolveError::Internal(
+                "the plan holds a non-finite number".into(),
+            )),
+            Ok(traj) => {
+                metrics.record_solve(started.elapsed());
+                Ok(finish(traj))
+            }
+            Err(PlanError::Cancelled) => Err(SolveError::Cancelled),
+        }
+    }
+}
+
+/// Runs `job` on this thread under the running gauge; a panic is an internal error.
+fn run_job<R>(
+    metrics: &Metrics,
+    flag: &AtomicBool,
+    job: impl FnOnce(&AtomicBool) -> Result<R, SolveError>,
+) -> Result<R, SolveError> {
+    let running = metrics.solve_running();
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job(flag)))
+        .unwrap_or_else(|_| Err(SolveError::Internal("the solve panicked".into())));
+    drop(running);
+    if matches!(result, Err(SolveError::Cancelled)) {
+        metrics.solve_cancelled();
+    }
+    result
+}
+
+/// What a job's wait ended in: its result, a time-out, or a worker that dropped it.
+fn finish_wait<R>(
+    metrics: &Metrics,
+    timeout: Duration,
+    outcome: Result<Result<Result<R, SolveError>, String>, tokio::time::error::Elapsed>,
+) -> Result<R, SolveError> {
+    match outcome {
+        Err(_) => {
+            metrics.solve_timed_out();
+            Err(SolveError::TimedOut(timeout))
+        }
+        Ok(Err(failed)) => Err(SolveError::Internal(format!("the solve failed: {failed}"))),
+        Ok(Ok(result)) => result,
     }
 }
 
 /// A worker taken from the pool and not yet used; dropping it frees the worker.
 #[derive(Debug)]
 pub struct Reservation {
-    permit: OwnedSemaphorePermit,
+    /// Taken by [`Reservation::run`]; still here when the reservation is dropped unused.
+    permit: Option<OwnedSemaphorePermit>,
+    queue: Arc<Queue>,
     timeout: Duration,
     metrics: Arc<Metrics>,
 }
@@ -116,60 +290,63 @@ impl Reservation {
     pub async fn solve<R: Send + 'static>(
         self,
         task: Task,
-        mut on_sample: impl FnMut(&[f64], &[f64]) + Send + 'static,
+        on_sample: impl FnMut(&[f64], &[f64]) + Send + 'static,
         finish: impl FnOnce(Trajectory) -> R + Send + 'static,
     ) -> Result<R, SolveError> {
-        let metrics = self.metrics.clone();
-        self.run(move |flag| {
-            let started = Instant::now();
-            match crate::plan_with(&task, flag, &mut on_sample) {
-                Ok(traj) if !traj.is_finite() => Err(SolveError::Internal(
-                    "the plan holds a non-finite number".into(),
-                )),
-                Ok(traj) => {
-                    metrics.record_solve(started.elapsed());
-                    Ok(finish(traj))
-                }
-                Err(PlanError::Cancelled) => Err(SolveError::Cancelled),
-            }
-        })
-        .await
+        let job = solve_job(self.metrics.clone(), task, on_sample, finish);
+        self.run(job).await
     }
 
-    /// Runs a cancellable CPU job on this worker, stopped at the pool's time limit.
+    /// Runs a cancellable CPU job on this worker, stopped at the pool's time limit; the
+    /// worker then takes the queued jobs before it is freed.
     pub async fn run<R: Send + 'static>(
-        self,
+        mut self,
         job: impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static,
     ) -> Result<R, SolveError> {
-        let Self {
-            permit,
-            timeout,
-            metrics,
-        } = self;
+        let (queue, timeout, metrics) = (self.queue.clone(), self.timeout, self.metrics.clone());
+        let permit = self.permit.take();
         let flag = Arc::new(AtomicBool::new(false));
         let guard = CancelOnDrop(flag.clone());
         let span = tracing::Span::current();
         let job_metrics = metrics.clone();
-        let handle = tokio::task::spawn_blocking(move || {
-            let _permit = permit;
-            let _span = span.enter();
-            let running = job_metrics.solve_running();
-            let result = job(&flag);
-            drop(running);
-            if matches!(result, Err(SolveError::Cancelled)) {
-                job_metrics.solve_cancelled();
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        tokio::task::spawn_blocking(move || {
+            let result = {
+                let _span = span.enter();
+                run_job(&job_metrics, &flag, job)
+            };
+            // A result nobody waits for any more (gone or timed out) is dropped.
+            let reply: Reply = Box::new(move || drop(tx.send(result)));
+            match permit {
+                Some(permit) => queue.work(permit, reply),
+                None => reply(),
             }
-            result
         });
-        let outcome = tokio::time::timeout(timeout, handle).await;
+        let outcome = tokio::time::timeout(timeout, rx).await;
         drop(guard);
-        match outcome {
-            Err(_) => {
-                metrics.solve_timed_out();
-                Err(SolveError::TimedOut(timeout))
+        finish_wait(
+            &metrics,
+            timeout,
+            outcome.map(|r| r.map_err(|_| "the worker dropped it".to_owned())),
+        )
+    }
+}
+
+impl Drop for Reservation {
+    /// An unused reservation's worker still owes the queue its jobs: it takes them on the
+    /// blocking pool (never on the runtime's thread), or is simply freed when there are
+    /// none.
+    fn drop(&mut self) {
+        let Some(permit) = self.permit.take() else {
+            return;
+        };
+        let queue = self.queue.clone();
+        let nothing: Reply = Box::new(|| {});
+        match tokio::runtime::Handle::try_current() {
+            Ok(runtime) if !queue.jobs().is_empty() => {
+                runtime.spawn_blocking(move || queue.work(permit, nothing));
             }
-            Ok(Err(join)) => Err(SolveError::Internal(format!("the solve failed: {join}"))),
-            Ok(Ok(result)) => result,
+            _ => queue.work(permit, nothing),
         }
     }
 }

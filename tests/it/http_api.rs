@@ -480,6 +480,7 @@ fn every_error_class_is_a_problem() {
 fn busy_workers_answer_503_and_a_disconnect_cancels_the_solve() {
     let server = Server::start(Config {
         workers: 1,
+        queue: 0,
         ..config()
     });
     let long = raw_post(&server, &long_request());
@@ -502,6 +503,54 @@ fn busy_workers_answer_503_and_a_disconnect_cancels_the_solve() {
     });
     assert_eq!(server.metric("basplan_solves_cancelled_total"), 1.0);
     assert_eq!(post(&server, &paper_case2()).status(), StatusCode::CREATED);
+}
+
+/// With every worker busy a plan waits in the queue, one past the queue is refused, and
+/// the queued plan runs as soon as the worker is free.
+#[test]
+fn a_plan_waits_in_the_queue_for_a_busy_worker() {
+    let server = Server::start(Config {
+        workers: 1,
+        queue: 1,
+        ..config()
+    });
+    let long = raw_post(&server, &long_request());
+    server.wait_until("the long solve runs", |s| {
+        s.metric("basplan_solves_running") == 1.0
+    });
+    let queued = {
+        let url = server.url("/v1/plans");
+        std::thread::spawn(move || {
+            client()
+                .post(url)
+                .json(&paper_case2())
+                .send()
+                .expect("POST")
+        })
+    };
+    // Ready no more: the worker and the queue's one place are taken.
+    server.wait_until("the second plan is queued", |s| {
+        client()
+            .get(s.url("/readyz"))
+            .send()
+            .expect("readyz")
+            .status()
+            == StatusCode::SERVICE_UNAVAILABLE
+    });
+    let p = problem(
+        post(&server, &paper_case2()),
+        StatusCode::SERVICE_UNAVAILABLE,
+    );
+    assert_eq!(p["type"], "/problems/busy");
+    assert_eq!(server.metric("basplan_solves_rejected_total"), 1.0);
+    drop(long);
+    let resp = queued.join().expect("client thread");
+    assert_eq!(resp.status(), StatusCode::CREATED);
+    let body: Value = resp.json().expect("plan JSON");
+    assert_eq!(body["samples"].as_array().map(Vec::len), Some(151));
+    assert_eq!(server.metric("basplan_solves_cancelled_total"), 1.0);
+    let ready = client().get(server.url("/readyz")).send().expect("readyz");
+    assert_eq!(ready.status(), StatusCode::OK);
 }
 
 #[test]

@@ -17,6 +17,7 @@ use axum::Json;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use futures_util::future::Either;
 use serde::Deserialize;
 use std::sync::Arc;
 
@@ -60,12 +61,17 @@ pub async fn create_plan(
                 ));
             }
             let traj = Arc::new(traj);
-            // The write runs beside the rendering (a durable store spends much of it in
-            // the kernel); the answer waits for both.
+            // A durable store's write runs beside the rendering (it spends much of it in
+            // the kernel); a memory store's is a map insert, made here rather than sent
+            // through the blocking pool. The answer waits for both.
             let id = store.keeps(&traj).then(new_id);
             let write = id.clone().map(|id| {
                 let traj = traj.clone();
-                tokio::task::spawn_blocking(move || store.insert_as(id, traj))
+                if store.is_memory() {
+                    Either::Left(std::future::ready(Ok(store.insert_as(id, traj))))
+                } else {
+                    Either::Right(tokio::task::spawn_blocking(move || store.insert_as(id, traj)))
+                }
             });
             (render(&traj, id.as_deref(), format, fields), id.zip(write))
         })

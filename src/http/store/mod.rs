@@ -188,6 +188,12 @@ impl PlanStore {
         Ok(Some(id))
     }
 
+    /// Whether the plans are kept in this process's memory, where a write is a map
+    /// insert of microseconds (no blocking call to wait for).
+    pub fn is_memory(&self) -> bool {
+        matches!(self.backend, Backend::Memory(_))
+    }
+
     /// Whether [`PlanStore::insert_as`] would keep `plan`: it fits the byte bound alone, and
     /// the store keeps plans at all.
     pub fn keeps(&self, plan: &Trajectory) -> bool {
