@@ -62,7 +62,7 @@ impl Metrics {
             solves_rejected: counter(
                 &registry,
                 "basplan_solves_rejected_total",
-                "Solves refused with 503 because every worker was busy.",
+                "Solves refused with 503 because every worker was busy (and, for a plan, the queue full).",
             )?,
             solves_cancelled: counter(
                 &registry,

@@ -239,8 +239,8 @@ impl IntoResponses for PlanErrors {
             (406, "Accept allows neither application/json nor text/csv"),
             (
                 503,
-                "Every solve worker is busy (with Retry-After), the solve passed the time \
-                 limit, or the server is shutting down",
+                "Every solve worker is busy and the queue full (with Retry-After), the solve \
+                 passed the time limit, or the server is shutting down",
             ),
         )
     }
@@ -384,6 +384,9 @@ pub struct NotReady;
 
 impl IntoResponses for NotReady {
     fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
-        problems(&[(503, "Shutting down, or every solve worker is busy")])
+        problems(&[(
+            503,
+            "Shutting down, or every solve worker is busy and the queue full",
+        )])
     }
 }

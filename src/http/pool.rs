@@ -24,10 +24,12 @@ use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 /// Why a solve produced no trajectory.
 #[derive(Debug)]
 pub enum SolveError {
-    /// Every worker is busy.
+    /// Every worker is busy, and the queue full when the job may queue.
     Busy {
         /// The worker count.
         workers: usize,
+        /// The queue's places, for a job that may queue (not a stream).
+        queue: Option<usize>,
     },
     /// The solve ran past the time limit and was stopped.
     TimedOut(Duration),
@@ -141,6 +143,7 @@ impl SolvePool {
             self.metrics.solve_rejected();
             return Err(SolveError::Busy {
                 workers: self.workers,
+                queue: None,
             });
         };
         Ok(self.reservation(permit))
@@ -174,6 +177,7 @@ impl SolvePool {
                 self.metrics.solve_rejected();
                 return Err(SolveError::Busy {
                     workers: self.workers,
+                    queue: Some(self.queue.places),
                 });
             }
             let (span, metrics, job_flag) =

@@ -47,7 +47,7 @@ pub enum ProblemType {
     HeadersTooLarge,
     /// 500: a fault of the server.
     Internal,
-    /// 503: every solve worker is busy.
+    /// 503: every solve worker is busy (and, for a plan, the queue full).
     Busy,
     /// 503: every stream slot is taken.
     TooManyStreams,
@@ -289,9 +289,14 @@ pub async fn wrong_method(method: axum::http::Method, uri: axum::http::Uri) -> P
 impl From<SolveError> for Problem {
     fn from(e: SolveError) -> Self {
         match e {
-            SolveError::Busy { workers } => Problem::new(
+            SolveError::Busy { workers, queue } => Problem::new(
                 ProblemType::Busy,
-                format!("all {workers} solve workers are busy (--workers); retry shortly"),
+                match queue {
+                    Some(places) => format!(
+                        "all {workers} solve workers are busy (--workers) and all {places} places of the queue are taken (--queue); retry shortly"
+                    ),
+                    None => format!("all {workers} solve workers are busy (--workers); retry shortly"),
+                },
             )
             .retry_after(1),
             SolveError::TimedOut(limit) => Problem::new(

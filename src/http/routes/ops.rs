@@ -41,7 +41,10 @@ pub async fn readyz(State(st): State<AppState>) -> Result<Json<Status>, Problem>
     if !st.pool.has_capacity() {
         return Err(Problem::new(
             ProblemType::Busy,
-            format!("all {} solve workers are busy", st.config.workers),
+            format!(
+                "all {} solve workers are busy and all {} places of the queue are taken",
+                st.config.workers, st.config.queue
+            ),
         )
         .retry_after(1));
     }
