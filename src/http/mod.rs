@@ -83,10 +83,11 @@ pub struct Config {
 
 impl Default for Config {
     fn default() -> Self {
+        let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
         Self {
             bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
-            workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
-            queue: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            workers: cores,
+            queue: cores,
             limits: Limits {
                 // JSON of a 7-joint sample is about 400 bytes: 100,000 samples is 40 MB.
                 max_samples: 100_000,

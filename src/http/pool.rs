@@ -164,9 +164,7 @@ impl SolvePool {
         &self,
         job: impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static,
     ) -> Result<R, SolveError> {
-        let (tx, rx) = tokio::sync::oneshot::channel();
-        let flag = Arc::new(AtomicBool::new(false));
-        {
+        let pending = {
             let mut jobs = self.queue.jobs();
             if let Ok(permit) = self.permits.clone().try_acquire_owned() {
                 drop(jobs);
@@ -180,25 +178,11 @@ impl SolvePool {
                     queue: Some(self.queue.places),
                 });
             }
-            let (span, metrics, job_flag) =
-                (tracing::Span::current(), self.metrics.clone(), flag.clone());
-            jobs.push_back(Box::new(move || {
-                let result = {
-                    let _span = span.enter();
-                    run_job(&metrics, &job_flag, job)
-                };
-                // A result nobody waits for any more (gone or timed out) is dropped.
-                Box::new(move || drop(tx.send(result)))
-            }));
-        }
-        let guard = CancelOnDrop(flag);
-        let outcome = tokio::time::timeout(self.timeout, rx).await;
-        drop(guard);
-        finish_wait(
-            &self.metrics,
-            self.timeout,
-            outcome.map(|r| r.map_err(|_| "the worker dropped it".to_owned())),
-        )
+            let (queued, pending) = package(self.metrics.clone(), job);
+            jobs.push_back(queued);
+            pending
+        };
+        pending.wait(&self.metrics, self.timeout).await
     }
 
     /// Plans `task` on a worker, or refuses at once when all are busy, then runs `finish`
@@ -262,19 +246,54 @@ fn run_job<R>(
     result
 }
 
-/// What a job's wait ended in: its result, a time-out, or a worker that dropped it.
-fn finish_wait<R>(
-    metrics: &Metrics,
-    timeout: Duration,
-    outcome: Result<Result<Result<R, SolveError>, String>, tokio::time::error::Elapsed>,
-) -> Result<R, SolveError> {
-    match outcome {
-        Err(_) => {
-            metrics.solve_timed_out();
-            Err(SolveError::TimedOut(timeout))
+/// `job` made ready for a worker: running it (on the worker's thread, in the caller's
+/// span, under its cancellation flag) returns the reply that sends its result to the
+/// [`Pending`] wait.
+fn package<R: Send + 'static>(
+    metrics: Arc<Metrics>,
+    job: impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static,
+) -> (Queued, Pending<R>) {
+    let (tx, rx) = tokio::sync::oneshot::channel();
+    let flag = Arc::new(AtomicBool::new(false));
+    let (span, job_flag) = (tracing::Span::current(), flag.clone());
+    let queued: Queued = Box::new(move || {
+        let result = {
+            let _span = span.enter();
+            run_job(&metrics, &job_flag, job)
+        };
+        // A result nobody waits for any more (gone or timed out) is dropped.
+        Box::new(move || drop(tx.send(result)))
+    });
+    (
+        queued,
+        Pending {
+            rx,
+            _cancel: CancelOnDrop(flag),
+        },
+    )
+}
+
+/// The wait for a packaged job's result; dropping it (the client gone, or the time
+/// limit passed) raises the job's cancellation flag.
+struct Pending<R> {
+    rx: tokio::sync::oneshot::Receiver<Result<R, SolveError>>,
+    _cancel: CancelOnDrop,
+}
+
+impl<R> Pending<R> {
+    /// The job's result, or a time-out after `timeout`, or an internal error when the
+    /// worker dropped the job without an answer.
+    async fn wait(self, metrics: &Metrics, timeout: Duration) -> Result<R, SolveError> {
+        match tokio::time::timeout(timeout, self.rx).await {
+            Err(_) => {
+                metrics.solve_timed_out();
+                Err(SolveError::TimedOut(timeout))
+            }
+            Ok(Err(_)) => Err(SolveError::Internal(
+                "the solve failed: the worker dropped it".into(),
+            )),
+            Ok(Ok(result)) => result,
         }
-        Ok(Err(failed)) => Err(SolveError::Internal(format!("the solve failed: {failed}"))),
-        Ok(Ok(result)) => result,
     }
 }
 
@@ -307,32 +326,18 @@ impl Reservation {
         mut self,
         job: impl FnOnce(&AtomicBool) -> Result<R, SolveError> + Send + 'static,
     ) -> Result<R, SolveError> {
-        let (queue, timeout, metrics) = (self.queue.clone(), self.timeout, self.metrics.clone());
-        let permit = self.permit.take();
-        let flag = Arc::new(AtomicBool::new(false));
-        let guard = CancelOnDrop(flag.clone());
-        let span = tracing::Span::current();
-        let job_metrics = metrics.clone();
-        let (tx, rx) = tokio::sync::oneshot::channel();
+        let (queued, pending) = package(self.metrics.clone(), job);
+        let (queue, permit) = (self.queue.clone(), self.permit.take());
         tokio::task::spawn_blocking(move || {
-            let result = {
-                let _span = span.enter();
-                run_job(&job_metrics, &flag, job)
-            };
-            // A result nobody waits for any more (gone or timed out) is dropped.
-            let reply: Reply = Box::new(move || drop(tx.send(result)));
+            let reply = queued();
             match permit {
                 Some(permit) => queue.work(permit, reply),
+                // Not reached: only `run`, which consumes the reservation, or its drop
+                // takes the permit.
                 None => reply(),
             }
         });
-        let outcome = tokio::time::timeout(timeout, rx).await;
-        drop(guard);
-        finish_wait(
-            &metrics,
-            timeout,
-            outcome.map(|r| r.map_err(|_| "the worker dropped it".to_owned())),
-        )
+        pending.wait(&self.metrics, self.timeout).await
     }
 }
 

@@ -72,15 +72,14 @@ impl MotionSpec {
     /// the sample after (for the target's velocity), and the limits of every step its
     /// [`MotionSpec::lookahead`] reaches.
     pub fn samples_for_piece(&self, k: usize) -> usize {
-        (k + 2 + self.widest_lookahead()).min(self.samples)
+        (k + self.piece_reach()).min(self.samples)
     }
 
-    /// The largest [`MotionSpec::lookahead`] of any joint.
-    pub fn widest_lookahead(&self) -> usize {
-        (0..self.dof())
-            .map(|i| self.lookahead(i))
-            .max()
-            .unwrap_or(1)
+    /// How many samples past `k` piece `k` reads: its target, the sample after, and
+    /// the largest [`MotionSpec::lookahead`] of any joint.
+    pub fn piece_reach(&self) -> usize {
+        let widest = (0..self.dof()).map(|i| self.lookahead(i)).max();
+        2 + widest.unwrap_or(1)
     }
 }
 

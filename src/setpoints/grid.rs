@@ -24,8 +24,8 @@ pub struct Grid {
     samples: usize,
     stop: f64,
     interval: f64,
-    /// The motion's [`MotionSpec::widest_lookahead`].
-    lookahead: usize,
+    /// The motion's [`MotionSpec::piece_reach`].
+    piece_reach: usize,
     /// Setpoints at `m · interval` up to the motion's rest.
     regular: u64,
     /// Whether one more setpoint lands on the instant the motion is at rest.
@@ -43,7 +43,7 @@ impl Grid {
             samples: spec.samples.max(1),
             stop: spec.stop,
             interval,
-            lookahead: spec.widest_lookahead(),
+            piece_reach: spec.piece_reach(),
             regular: steps as u64 + 1,
             tail: (end - steps * interval) > SNAP * spec.sample_interval,
         }
@@ -126,7 +126,7 @@ impl Grid {
     /// at sample `k` those of piece `k - 1` (it is where that piece ends); the stop needs
     /// them all.
     pub fn samples_needed(&self, seq: u64) -> usize {
-        let for_piece = |k: usize| (k + 2 + self.lookahead).min(self.samples);
+        let for_piece = |k: usize| (k + self.piece_reach).min(self.samples);
         match self.place(seq) {
             Place::Sample(0) => 1,
             Place::Sample(k) => for_piece(k - 1),

@@ -17,7 +17,6 @@ use axum::Json;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use futures_util::future::Either;
 use serde::Deserialize;
 use std::sync::Arc;
 
@@ -61,18 +60,9 @@ pub async fn create_plan(
                 ));
             }
             let traj = Arc::new(traj);
-            // A durable store's write runs beside the rendering (it spends much of it in
-            // the kernel); a memory store's is a map insert, made here rather than sent
-            // through the blocking pool. The answer waits for both.
+            // A durable store's write runs beside the rendering; the answer waits for both.
             let id = store.keeps(&traj).then(new_id);
-            let write = id.clone().map(|id| {
-                let traj = traj.clone();
-                if store.is_memory() {
-                    Either::Left(std::future::ready(Ok(store.insert_as(id, traj))))
-                } else {
-                    Either::Right(tokio::task::spawn_blocking(move || store.insert_as(id, traj)))
-                }
-            });
+            let write = id.clone().map(|id| store.write(id, traj.clone()));
             (render(&traj, id.as_deref(), format, fields), id.zip(write))
         })
         .await?;

@@ -19,6 +19,7 @@ mod sqlite;
 
 use crate::Trajectory;
 use crate::solve::Algorithm;
+use futures_util::future::Either;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -188,10 +189,24 @@ impl PlanStore {
         Ok(Some(id))
     }
 
-    /// Whether the plans are kept in this process's memory, where a write is a map
-    /// insert of microseconds (no blocking call to wait for).
-    pub fn is_memory(&self) -> bool {
-        matches!(self.backend, Backend::Memory(_))
+    /// [`PlanStore::insert_as`], to be awaited: a durable store's write runs on the
+    /// blocking pool (it spends much of it in the kernel), beside whatever the caller
+    /// does next; a memory store's is a map insert of microseconds, made here rather than
+    /// sent through the blocking pool.
+    pub fn write(
+        self: &Arc<Self>,
+        id: String,
+        plan: Arc<Trajectory>,
+    ) -> impl Future<Output = Result<Result<Option<String>, StoreError>, tokio::task::JoinError>> + use<>
+    {
+        if matches!(self.backend, Backend::Memory(_)) {
+            Either::Left(std::future::ready(Ok(self.insert_as(id, plan))))
+        } else {
+            let store = self.clone();
+            Either::Right(tokio::task::spawn_blocking(move || {
+                store.insert_as(id, plan)
+            }))
+        }
     }
 
     /// Whether [`PlanStore::insert_as`] would keep `plan`: it fits the byte bound alone, and
