@@ -161,7 +161,7 @@ fn serve(args: &ServeArgs, library: RobotLibrary) -> Result<(), CliError> {
         // service claims to listen.
         let bind = config.bind;
         let open = config.token.is_none();
-        let workers = config.workers;
+        let (workers, queue) = (config.workers, config.queue);
         let robots: Vec<String> = library.ids().into_iter().map(str::to_owned).collect();
         let state =
             http::AppState::new(config, library).map_err(|e| CliError::Serve(e.to_string()))?;
@@ -174,7 +174,7 @@ fn serve(args: &ServeArgs, library: RobotLibrary) -> Result<(), CliError> {
         if open {
             tracing::warn!("no token configured (--token / BASPLAN_TOKEN): /v1 is open to anyone who can reach {addr}");
         }
-        tracing::info!(%addr, workers, robots = ?robots, store = %state.store_url(), "basplan listening");
+        tracing::info!(%addr, workers, queue, robots = ?robots, store = %state.store_url(), "basplan listening");
         http::serve(listener, state, http::shutdown_signal())
             .await
             .map_err(|e| CliError::Serve(e.to_string()))
