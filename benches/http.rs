@@ -9,13 +9,17 @@
 //!   client is a few lines over `TcpStream`, so that its own CPU time, taken from the
 //!   same cores, stays small.
 //!
-//! * HTTP, summary only: the same, POSTing to `/v1/plans?fields=summary` (the plan is
-//!   stored whole; the answer leaves out the samples).
+//! * HTTP, joints only: the same, POSTing to `/v1/plans?fields=joints` (the plan is
+//!   stored whole; the answer's samples are each sample's time and joints);
+//! * HTTP, summary only: the same, POSTing to `/v1/plans?fields=summary` (the answer
+//!   leaves out the samples).
 //!
-//! The three phases alternate twice (library, HTTP, summary, then again) for `BENCH_SECS`
-//! seconds each (default 8) so that drift of the machine shows up as a spread rather
-//! than a bias. Prints plans/s, the ratios to the library, p50/p99 latency, and the
-//! process's CPU time per plan and share of the cores busy in each phase.
+//! The four phases alternate (library, HTTP, joints, summary, then again) for
+//! `BENCH_ROUNDS` rounds (default 3) of `BENCH_SECS` seconds each (default 5), so that
+//! drift of the machine shows up as a spread rather than a bias. Prints plans/s, the
+//! ratios to the library (over all rounds, and the median of each round's), p50/p99
+//! latency, and the process's CPU time per plan and share of the cores busy in each
+//! phase.
 //!
 //! Run: `cargo bench --bench http`.
 
@@ -46,7 +50,11 @@ fn main() {
     let secs: f64 = std::env::var("BENCH_SECS")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(8.0);
+        .unwrap_or(5.0);
+    let rounds: usize = std::env::var("BENCH_ROUNDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
     // Two client connections per solve worker by default: a closed loop of one per worker
     // leaves each worker idle for its client's whole round trip, which measures the
@@ -74,64 +82,45 @@ fn main() {
             std::hint::black_box(traj.len()) > 0
         }
     };
-    let http_work = post_plans(addr, "/v1/plans", &text);
-    let summary_work = post_plans(addr, "/v1/plans?fields=summary", &text);
+    // The phases, the library first; each HTTP phase POSTs to its own path.
+    let mut phases = vec![Phase::new("library", cores, Box::new(lib_work), None)];
+    for (name, path) in [
+        ("HTTP", "/v1/plans"),
+        ("joints", "/v1/plans?fields=joints"),
+        ("summary", "/v1/plans?fields=summary"),
+    ] {
+        let work = post_plans(addr, path, &text);
+        phases.push(Phase::new(name, connections, Box::new(work), Some(path)));
+    }
 
     println!(
-        "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} cores: {cores} library threads, {cores} solve workers, {connections} client connections; {secs} s per phase"
+        "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} cores: {cores} library threads, {cores} solve workers, {connections} client connections; {rounds} rounds of {secs} s per phase"
     );
-    let (mut lib_n, mut http_n, mut http_fail) = (0u64, 0u64, 0u64);
-    let (mut lib_lat, mut http_lat) = (Vec::new(), Vec::new());
-    let (mut lib_t, mut http_t) = (0.0, 0.0);
-    let (mut summary_n, mut summary_fail, mut summary_lat) = (0u64, 0u64, Vec::new());
-    let mut rates = Vec::new();
-    let mut summary_rates = Vec::new();
-    // A short warm-up of both paths (page faults, connection set-up, branch predictors).
-    run_phase(cores, 1.0, lib_work.clone());
-    run_phase(connections, 1.0, http_work.clone());
-    run_phase(connections, 1.0, summary_work.clone());
-    // CPU time of the whole process (server, client and library threads) per plan, and
-    // the share of the cores busy, per phase.
-    let mut cpu = [(0.0, 0u64); 3];
-    let mut measured = |phase: usize, work: &dyn Fn() -> (u64, Vec<std::time::Duration>, u64)| {
-        let before = process_cpu_seconds();
-        let out = work();
-        cpu[phase].0 += process_cpu_seconds() - before;
-        cpu[phase].1 += out.0;
-        out
-    };
-    for round in 1..=2 {
-        let (n, lat, _) = measured(0, &|| run_phase(cores, secs, lib_work.clone()));
-        let lib_rate = n as f64 / secs;
-        lib_n += n;
-        lib_t += secs;
-        lib_lat.extend(lat);
-        let (n, lat, fail) = measured(1, &|| run_phase(connections, secs, http_work.clone()));
-        let http_rate = n as f64 / secs;
-        http_n += n;
-        http_t += secs;
-        http_fail += fail;
-        http_lat.extend(lat);
-        let (n, lat, fail) = measured(2, &|| run_phase(connections, secs, summary_work.clone()));
-        let summary_rate = n as f64 / secs;
-        summary_n += n;
-        summary_fail += fail;
-        summary_lat.extend(lat);
-        println!(
-            "round {round}: library {lib_rate:.1} plans/s, HTTP {http_rate:.1} plans/s (ratio {:.3}), summary only {summary_rate:.1} plans/s (ratio {:.3})",
-            http_rate / lib_rate,
-            summary_rate / lib_rate
-        );
-        rates.push(http_rate / lib_rate);
-        summary_rates.push(summary_rate / lib_rate);
+    // A short warm-up of every path (page faults, connection set-up, branch predictors).
+    for phase in &phases {
+        phase.run(1.0);
     }
-    let busy = cores as f64 * 2.0 * secs;
-    for (name, (seconds, plans)) in ["library", "HTTP", "summary"].iter().zip(cpu) {
-        println!(
-            "{name:8} CPU {:.3} ms per plan (the whole process), cores {:.0}% busy",
-            seconds / plans.max(1) as f64 * 1e3,
-            100.0 * seconds / busy
-        );
+    for round in 1..=rounds {
+        let mut line = format!("round {round}:");
+        for phase in &mut phases {
+            let before = process_cpu_seconds();
+            let (n, lat, fail) = phase.run(secs);
+            phase.cpu += process_cpu_seconds() - before;
+            phase.plans += n;
+            phase.failed += fail;
+            phase.latencies.extend(lat);
+            phase.rates.push(n as f64 / secs);
+        }
+        let library = phases[0].rates[round - 1];
+        for phase in &phases {
+            let rate = phase.rates[round - 1];
+            line += &format!(" {} {rate:.1} plans/s", phase.name);
+            if phase.path.is_some() {
+                line += &format!(" ({:.3})", rate / library);
+            }
+            line += ",";
+        }
+        println!("{}", line.trim_end_matches(','));
     }
     let metric = |name: &str| server.metric(name);
     println!(
@@ -140,37 +129,90 @@ fn main() {
             / metric("basplan_solve_duration_seconds_count")
             * 1e3
     );
-    lib_lat.sort();
-    http_lat.sort();
-    summary_lat.sort();
-    let (lib_rate, http_rate) = (lib_n as f64 / lib_t, http_n as f64 / http_t);
-    println!(
-        "library: {lib_rate:.1} plans/s over {lib_n} plans; latency p50 {:.2} ms, p99 {:.2} ms",
-        percentile(&lib_lat, 0.5),
-        percentile(&lib_lat, 0.99)
-    );
-    println!(
-        "HTTP:    {http_rate:.1} plans/s over {http_n} plans ({http_fail} failed); latency p50 {:.2} ms, p99 {:.2} ms",
-        percentile(&http_lat, 0.5),
-        percentile(&http_lat, 0.99)
-    );
-    let summary_rate = summary_n as f64 / http_t;
-    println!(
-        "summary: {summary_rate:.1} plans/s over {summary_n} plans ({summary_fail} failed); latency p50 {:.2} ms, p99 {:.2} ms",
-        percentile(&summary_lat, 0.5),
-        percentile(&summary_lat, 0.99)
-    );
-    let rounds = |rs: &[f64]| {
-        rs.iter()
-            .map(|r| format!("{r:.3}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    println!(
-        "ratio HTTP / library: {:.3} (rounds: {}); summary only / library: {:.3} (rounds: {})",
-        http_rate / lib_rate,
-        rounds(&rates),
-        summary_rate / lib_rate,
-        rounds(&summary_rates)
-    );
+    let seconds = secs * rounds as f64;
+    let library = phases[0].plans as f64 / seconds;
+    for phase in &mut phases {
+        phase.latencies.sort();
+        let rate = phase.plans as f64 / seconds;
+        println!(
+            "{:8} {rate:.1} plans/s over {} plans ({} failed); latency p50 {:.2} ms, p99 {:.2} ms; CPU {:.3} ms per plan (the whole process), cores {:.0}% busy",
+            phase.name,
+            phase.plans,
+            phase.failed,
+            percentile(&phase.latencies, 0.5),
+            percentile(&phase.latencies, 0.99),
+            phase.cpu / phase.plans.max(1) as f64 * 1e3,
+            100.0 * phase.cpu / (cores as f64 * seconds)
+        );
+    }
+    for phase in phases.iter().skip(1) {
+        let rounds: Vec<f64> = phase
+            .rates
+            .iter()
+            .zip(&phases[0].rates)
+            .map(|(r, l)| r / l)
+            .collect();
+        println!(
+            "ratio {} / library: {:.3} (median of rounds {:.3}; rounds: {}) [{}]",
+            phase.name,
+            phase.plans as f64 / seconds / library,
+            median(&rounds),
+            rounds
+                .iter()
+                .map(|r| format!("{r:.3}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            phase.path.unwrap_or_default()
+        );
+    }
+}
+
+/// A unit of work run in a closed loop.
+type Work = Arc<dyn Fn() -> bool + Send + Sync>;
+
+/// One phase of the bench: its work and what it measured over the rounds.
+struct Phase {
+    name: &'static str,
+    threads: usize,
+    work: Work,
+    /// The HTTP path it POSTs to; `None` for the library.
+    path: Option<&'static str>,
+    plans: u64,
+    failed: u64,
+    cpu: f64,
+    latencies: Vec<std::time::Duration>,
+    rates: Vec<f64>,
+}
+
+impl Phase {
+    fn new(
+        name: &'static str,
+        threads: usize,
+        work: Box<dyn Fn() -> bool + Send + Sync>,
+        path: Option<&'static str>,
+    ) -> Self {
+        Self {
+            name,
+            threads,
+            work: Arc::from(work),
+            path,
+            plans: 0,
+            failed: 0,
+            cpu: 0.0,
+            latencies: Vec::new(),
+            rates: Vec::new(),
+        }
+    }
+
+    /// Runs the work for `secs`: (count, latencies, failures).
+    fn run(&self, secs: f64) -> (u64, Vec<std::time::Duration>, u64) {
+        let work = self.work.clone();
+        run_phase(self.threads, secs, move || work())
+    }
+}
+
+fn median(xs: &[f64]) -> f64 {
+    let mut xs = xs.to_vec();
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
 }

@@ -8,7 +8,7 @@ use super::problem::{PROBLEM_JSON, Problem, ProblemType};
 use super::stream::StreamConfig;
 use super::stream::event::Event;
 use crate::setpoints::Setpoint;
-use crate::trajectory::{MotionBody, PlanBody, SampleBody, SteadyState, Summary};
+use crate::trajectory::{JointSampleBody, MotionBody, PlanBody, SampleBody, SteadyState, Summary};
 use crate::validation::{Documented, Limits};
 use std::collections::BTreeMap;
 use utoipa::openapi::schema::Schema;
@@ -32,7 +32,7 @@ use utoipa::{IntoResponses, Modify, OpenApi};
         (name = "robots", description = "The robot library"),
         (name = "operations", description = "Health, readiness and metrics")
     ),
-    components(schemas(Problem, ProblemType, PlanBody, SampleBody, MotionBody, Summary, SteadyState, Event, Setpoint)),
+    components(schemas(Problem, ProblemType, PlanBody, SampleBody, JointSampleBody, MotionBody, Summary, SteadyState, Event, Setpoint)),
     modifiers(&BearerScheme, &ProblemTypes)
 )]
 pub struct ApiDoc;
@@ -339,7 +339,7 @@ impl IntoResponses for ReadPlanErrors {
             (406, "Accept allows neither application/json nor text/csv"),
             (
                 422,
-                "A query parameter is unknown or malformed, or `fields=summary` asked of a CSV answer",
+                "A query parameter is unknown or malformed, or `fields=summary` or `fields=joints` asked of a CSV answer",
             ),
         ])
     }

@@ -21,7 +21,7 @@ mod wire;
 pub use stored::{STORED_FORMAT, StoredError};
 pub(crate) use summary::{Counters, MotionFigures};
 pub use summary::{OrientationErrors, SteadyState, Summary};
-pub use wire::{MotionBody, PlanBody, SampleBody};
+pub use wire::{JointSampleBody, MotionBody, PlanBody, SampleBody};
 
 use crate::motion::{MotionSpec, SampleSource, State};
 use crate::robot::{JointRange, Unit};

@@ -30,13 +30,21 @@ pub struct PlanBody<'a> {
     /// Ts (s).
     pub sample_interval: f64,
     /// Every sample, t = 0 first; absent when the client asked for the summary only
-    /// (`?fields=summary`).
+    /// (`?fields=summary`) or the joints only (`?fields=joints`).
     #[serde(skip_serializing_if = "Option::is_none")]
     #[cfg_attr(
         feature = "server",
         schema(value_type = Vec<SampleBody>, required = false)
     )]
     pub samples: Option<Samples<'a>>,
+    /// Every sample's time and joints only, t = 0 first; present instead of `samples`
+    /// when the client asked for the joints (`?fields=joints`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "server",
+        schema(value_type = Vec<JointSampleBody>, required = false)
+    )]
+    pub joint_samples: Option<JointSamples<'a>>,
     /// The limits the executable motion keeps, and its stop.
     pub motion: MotionBody<'a>,
     /// Figures of merit.
@@ -109,17 +117,58 @@ pub struct SampleBody<'a> {
     pub orientation_error: Option<f64>,
 }
 
+/// One sample's time and joints: what a client that takes the rest from the summary, or
+/// the motion from a stream, needs of it (a fifth of a whole sample's JSON).
+#[derive(Debug, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+#[cfg_attr(feature = "server", schema(as = JointSample))]
+pub struct JointSampleBody<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// Joint positions (rad, m for a prismatic joint).
+    pub joints: &'a [f64],
+}
+
 /// Every sample of a trajectory, serialised one [`SampleBody`] at a time.
 #[derive(Debug, Clone, Copy)]
 pub struct Samples<'a>(&'a Trajectory);
 
+impl<'a> Samples<'a> {
+    /// The same samples, each as its time and joints only.
+    pub fn joints_only(self) -> JointSamples<'a> {
+        JointSamples(self.0)
+    }
+}
+
+/// Every sample of a trajectory, serialised one [`JointSampleBody`] at a time.
+#[derive(Debug, Clone, Copy)]
+pub struct JointSamples<'a>(&'a Trajectory);
+
+/// A trajectory's samples as a JSON array, one `body(k)` each.
+fn serialize_samples<S: Serializer, T: Serialize>(
+    traj: &Trajectory,
+    s: S,
+    body: impl Fn(usize) -> T,
+) -> Result<S::Ok, S::Error> {
+    let mut seq = s.serialize_seq(Some(traj.len()))?;
+    for k in 0..traj.len() {
+        seq.serialize_element(&body(k))?;
+    }
+    seq.end()
+}
+
 impl Serialize for Samples<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut seq = s.serialize_seq(Some(self.0.len()))?;
-        for k in 0..self.0.len() {
-            seq.serialize_element(&self.0.sample_body(k))?;
-        }
-        seq.end()
+        serialize_samples(self.0, s, |k| self.0.sample_body(k))
+    }
+}
+
+impl Serialize for JointSamples<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        serialize_samples(self.0, s, |k| JointSampleBody {
+            t: self.0.t(k),
+            joints: self.0.joints(k),
+        })
     }
 }
 
@@ -135,6 +184,7 @@ impl Trajectory {
             seed: self.seed,
             sample_interval: self.sample_interval,
             samples: Some(Samples(self)),
+            joint_samples: None,
             motion: MotionBody {
                 min_positions: finite(self.motion.positions.iter().map(|r| r.min)),
                 max_positions: finite(self.motion.positions.iter().map(|r| r.max)),

@@ -185,6 +185,59 @@ fn plans_come_as_csv_when_asked() {
     problem(refused, StatusCode::NOT_ACCEPTABLE);
 }
 
+/// `?fields=joints`: the same plan, stored whole, answered with each sample's time and
+/// joints only, in `joint_samples`; bit for bit the whole plan's; no CSV form.
+#[test]
+fn a_client_may_ask_for_the_joints_only() {
+    let server = Server::start(config());
+    let resp = client()
+        .post(server.url("/v1/plans?fields=joints"))
+        .json(&paper_case2())
+        .send()
+        .expect("POST");
+    assert_eq!(resp.status(), StatusCode::CREATED);
+    let location = resp.headers()["location"].to_str().expect("loc").to_owned();
+    let mut short: Value = resp.json().expect("JSON");
+    assert!(short.get("samples").is_none(), "no samples: {short}");
+    let joint_samples = short
+        .as_object_mut()
+        .expect("object")
+        .remove("joint_samples")
+        .expect("joint_samples");
+    let mut whole = get_json(&server, &location);
+    let samples = whole
+        .as_object_mut()
+        .expect("object")
+        .remove("samples")
+        .expect("stored whole");
+    assert_eq!(short, whole, "the rest of the answer is the whole plan's");
+    let (short, whole) = (
+        joint_samples.as_array().expect("array"),
+        samples.as_array().expect("array"),
+    );
+    assert_eq!(short.len(), 151);
+    for (s, w) in short.iter().zip(whole) {
+        let keys: Vec<&String> = s.as_object().expect("sample").keys().collect();
+        assert_eq!(keys, ["joints", "t"], "{s}");
+        assert_eq!((&s["t"], &s["joints"]), (&w["t"], &w["joints"]));
+    }
+    assert_eq!(
+        get_json(&server, &format!("{location}?fields=joints"))["joint_samples"]
+            .as_array()
+            .map(Vec::len),
+        Some(151)
+    );
+    let resp = client()
+        .get(server.url(&format!("{location}?fields=joints")))
+        .header("accept", "text/csv")
+        .send()
+        .expect("GET");
+    let p = problem(resp, StatusCode::UNPROCESSABLE_ENTITY);
+    let errors = p["errors"].to_string();
+    assert!(errors.contains("/query/fields"), "{p}");
+    assert!(errors.contains("'joints' is a JSON answer"), "{p}");
+}
+
 /// `?fields=summary`: the same plan, stored whole, answered without its samples; the
 /// parameter is checked like any other, and has no CSV form.
 #[test]

@@ -69,6 +69,20 @@ fn trajectory_schema_matches_a_real_response() {
     check_object(schemas, &schemas["Plan"], &body, "plan");
     check_object(schemas, &schemas["Sample"], &body["samples"][0], "sample");
     check_object(schemas, &schemas["Summary"], &body["summary"], "summary");
+    let joints: Value = reqwest::blocking::Client::new()
+        .post(server.url("/v1/plans?fields=joints"))
+        .json(&paper_case2())
+        .send()
+        .expect("POST")
+        .json()
+        .expect("JSON");
+    check_object(schemas, &schemas["Plan"], &joints, "plan (fields=joints)");
+    check_object(
+        schemas,
+        &schemas["JointSample"],
+        &joints["joint_samples"][0],
+        "joint sample",
+    );
     // A plan with an orientation has every optional key of a sample, and its summary's
     // orientation errors.
     let mut request = paper_case2();

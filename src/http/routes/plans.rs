@@ -186,6 +186,9 @@ pub enum Fields {
     /// The whole plan.
     #[default]
     All,
+    /// `joint_samples` (each sample's `t` and `joints`) in place of `samples`: about 170
+    /// bytes a sample (7 joints) instead of about 800.
+    Joints,
     /// Everything but `samples`: about 1.5 kB, where each sample adds about 800 bytes.
     Summary,
 }
@@ -195,20 +198,28 @@ pub enum Fields {
 #[serde(deny_unknown_fields)]
 #[into_params(parameter_in = Query)]
 pub struct PlanQuery {
-    /// `all` (default) or `summary`: the plan without its samples, for a list, a
-    /// dashboard's figures, or a client that takes the motion from a stream. JSON only.
+    /// `all` (default); `joints`: each sample as its time and joints only (in
+    /// `joint_samples`), for a client that needs the path but not each sample's figures;
+    /// or `summary`: the plan without its samples, for a list, a dashboard's figures, or
+    /// a client that takes the motion from a stream. The plan is stored whole either way.
+    /// `joints` and `summary` are JSON only.
     #[param(inline)]
     fields: Option<Fields>,
 }
 
 impl PlanQuery {
-    /// The fields asked for; `summary` has no CSV form.
+    /// The fields asked for; only `all` has a CSV form.
     fn parse(raw: Option<&str>, format: Format) -> Result<Fields, Problem> {
         let fields = query::<PlanQuery>(raw)?.fields.unwrap_or_default();
-        if fields == Fields::Summary && format == Format::Csv {
+        let name = match fields {
+            Fields::All => return Ok(fields),
+            Fields::Joints => "joints",
+            Fields::Summary => "summary",
+        };
+        if format == Format::Csv {
             return Err(ValidationError::one(
                 "/query/fields",
-                "'summary' is a JSON answer; a CSV answer is the samples: ask for application/json",
+                format!("'{name}' is a JSON answer; a CSV answer is the samples: ask for application/json"),
             )
             .into());
         }
@@ -226,8 +237,10 @@ fn render(
     let bytes = match format {
         Format::Json => {
             let mut body = traj.body(id);
-            if fields == Fields::Summary {
-                body.samples = None;
+            match fields {
+                Fields::All => {}
+                Fields::Joints => body.joint_samples = body.samples.take().map(|s| s.joints_only()),
+                Fields::Summary => body.samples = None,
             }
             serde_json::to_vec(&body).map_err(|e| e.to_string())
         }
