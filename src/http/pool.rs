@@ -359,3 +359,58 @@ impl Drop for Reservation {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pool(workers: usize, queue: usize) -> SolvePool {
+        let metrics = Arc::new(Metrics::new().expect("metrics"));
+        SolvePool::new(workers, queue, Duration::from_secs(10), metrics)
+    }
+
+    /// A stream's reservation dropped unused while a plan waits in the queue: the worker
+    /// goes to the queued job, which runs and answers; then the worker is free again.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn an_unused_reservation_hands_its_worker_to_the_queue() {
+        let pool = Arc::new(pool(1, 1));
+        let reservation = pool.reserve().expect("the only worker");
+        assert!(pool.reserve().is_err(), "no second worker");
+        let queued = tokio::spawn({
+            let pool = pool.clone();
+            async move { pool.run(|_| Ok(7)).await }
+        });
+        // The job is in the queue, its one place taken.
+        tokio::time::timeout(Duration::from_secs(10), async {
+            while pool.queue.jobs().is_empty() {
+                tokio::task::yield_now().await;
+            }
+        })
+        .await
+        .expect("the job was queued");
+        assert!(!pool.has_capacity());
+        assert!(matches!(
+            pool.run(|_| Ok(0)).await,
+            Err(SolveError::Busy { queue: Some(1), .. })
+        ));
+        drop(reservation);
+        let answer = tokio::time::timeout(Duration::from_secs(10), queued)
+            .await
+            .expect("the queued job ran")
+            .expect("task");
+        assert_eq!(answer.expect("its result"), 7);
+        // The worker is free once the queue is empty.
+        let free = tokio::time::timeout(Duration::from_secs(10), async {
+            loop {
+                if let Ok(r) = pool.reserve() {
+                    return r;
+                }
+                tokio::task::yield_now().await;
+            }
+        })
+        .await
+        .expect("the worker came back");
+        drop(free);
+        assert!(pool.has_capacity());
+    }
+}
