@@ -6,8 +6,10 @@
 //! memory, on an SQLite file in a temporary directory, and on a private PostgreSQL
 //! cluster (the tests' `initdb`/`pg_ctl` helper, `fsync` off as in the tests). Each round
 //! runs a phase per store for `BENCH_SECS` seconds (default 8), the order reversed in the
-//! second round, one keep-alive client connection per core POSTing and reading the whole
-//! answer in a loop. Every plan is committed before its answer, so the durable figures
+//! second round, two keep-alive client connections per solve worker (`BENCH_CONNECTIONS`
+//! sets their number) POSTing and reading the whole answer in a loop: as in the HTTP
+//! bench, a server's throughput is its rate with every worker busy, and one connection
+//! per worker measures the loop's latency instead. Every plan is committed before its answer, so the durable figures
 //! include the write and the FIFO eviction (the store is bounded at `--store-plans`
 //! 1,000, which the run passes). Prints plans/s, p50 and p99 per store, failures, and
 //! each ratio to memory.
@@ -37,6 +39,10 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(8.0);
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let connections = std::env::var("BENCH_CONNECTIONS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2 * cores);
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/examples/paper-case2-iiwa7.json"
@@ -61,10 +67,10 @@ fn main() {
         ("postgres", post_plans(postgres.addr, "/v1/plans", &text)),
     ];
     println!(
-        "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} connections; {secs} s per phase"
+        "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} solve workers, {connections} connections; {secs} s per phase"
     );
     for (_, w) in &work {
-        run_phase(cores, 1.0, w.clone());
+        run_phase(connections, 1.0, w.clone());
     }
     let mut totals: Vec<(u64, Vec<std::time::Duration>, u64)> =
         work.iter().map(|_| (0, Vec::new(), 0)).collect();
@@ -74,7 +80,7 @@ fn main() {
         // out of the totals.
         let order = if round == 1 { [0, 1, 2] } else { [2, 1, 0] };
         for k in order {
-            let (n, lat, fail) = run_phase(cores, secs, work[k].1.clone());
+            let (n, lat, fail) = run_phase(connections, secs, work[k].1.clone());
             rates[k] = n as f64 / secs;
             totals[k].0 += n;
             totals[k].1.extend(lat);
