@@ -47,22 +47,13 @@ fn request_text() -> String {
 
 fn main() {
     // `cargo bench` passes `--bench`; this harness takes no other arguments.
-    let secs: f64 = std::env::var("BENCH_SECS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(5.0);
-    let rounds: usize = std::env::var("BENCH_ROUNDS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3);
+    let secs: f64 = load::env_or("BENCH_SECS", 5.0);
+    let rounds: usize = load::env_or("BENCH_ROUNDS", 3);
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
     // Two client connections per solve worker by default: a closed loop of one per worker
     // leaves each worker idle for its client's whole round trip, which measures the
     // loop's latency rather than what the server can serve.
-    let connections = std::env::var("BENCH_CONNECTIONS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(2 * cores);
+    let connections = load::env_or("BENCH_CONNECTIONS", 2 * cores);
     let text = request_text();
     let library = Arc::new(RobotLibrary::built_in().expect("robots"));
     let request = PlanRequest::from_json(&text).expect("request");
@@ -83,14 +74,14 @@ fn main() {
         }
     };
     // The phases, the library first; each HTTP phase POSTs to its own path.
-    let mut phases = vec![Phase::new("library", cores, Box::new(lib_work), None)];
+    let mut phases = vec![Phase::new("library", cores, Arc::new(lib_work), None)];
     for (name, path) in [
         ("HTTP", "/v1/plans"),
         ("joints", "/v1/plans?fields=joints"),
         ("summary", "/v1/plans?fields=summary"),
     ] {
         let work = post_plans(addr, path, &text);
-        phases.push(Phase::new(name, connections, Box::new(work), Some(path)));
+        phases.push(Phase::new(name, connections, Arc::new(work), Some(path)));
     }
 
     println!(
@@ -185,16 +176,11 @@ struct Phase {
 }
 
 impl Phase {
-    fn new(
-        name: &'static str,
-        threads: usize,
-        work: Box<dyn Fn() -> bool + Send + Sync>,
-        path: Option<&'static str>,
-    ) -> Self {
+    fn new(name: &'static str, threads: usize, work: Work, path: Option<&'static str>) -> Self {
         Self {
             name,
             threads,
-            work: Arc::from(work),
+            work,
             path,
             plans: 0,
             failed: 0,

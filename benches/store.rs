@@ -34,15 +34,9 @@ use basplan::http::{Config, StoreUrl};
 use load::{percentile, post_plans, run_phase};
 
 fn main() {
-    let secs: f64 = std::env::var("BENCH_SECS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(8.0);
+    let secs: f64 = load::env_or("BENCH_SECS", 8.0);
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
-    let connections = std::env::var("BENCH_CONNECTIONS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(2 * cores);
+    let connections = load::env_or("BENCH_CONNECTIONS", 2 * cores);
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/examples/paper-case2-iiwa7.json"
