@@ -113,16 +113,21 @@ pub fn plan_with(
         // The plan starts at rest: before sample 0 the joints stood at sample 0.
         let before = |back: usize, i: usize| traj.joints(k.saturating_sub(back))[i];
         for i in 0..dof {
-            let velocity = (current[i] - before(1, i)) / ts;
-            let recent = sample_box::Recent {
-                velocity,
-                acceleration: (velocity - (before(1, i) - before(2, i)) / ts) / ts,
-            };
-            let rates = bound_acceleration.then(|| sample_box::Rates {
-                acceleration: task.dynamics.acceleration[i],
-                jerk: task.dynamics.jerk[i],
+            // The recent motion only where the law bounds it (its divisions were a tenth
+            // of a DLS solve under the paper's law).
+            let smooth = bound_acceleration.then(|| {
+                let velocity = (current[i] - before(1, i)) / ts;
+                let recent = sample_box::Recent {
+                    velocity,
+                    acceleration: (velocity - (before(1, i) - before(2, i)) / ts) / ts,
+                };
+                let rates = sample_box::Rates {
+                    acceleration: task.dynamics.acceleration[i],
+                    jerk: task.dynamics.jerk[i],
+                };
+                (recent, rates)
             });
-            let b = sample_box::bounds(&robot.joints()[i], current[i], recent, ts, limit[i], rates);
+            let b = sample_box::bounds(&robot.joints()[i], current[i], ts, limit[i], smooth);
             (lower[i], upper[i]) = (b.lower, b.upper);
             if b.acceleration_capped && capped_from.is_none() {
                 capped_from = Some(t_k);

@@ -87,23 +87,22 @@ fn meet((lo, hi): (f64, f64), (a, b): (f64, f64)) -> Option<(f64, f64)> {
     (l <= u).then_some((l, u))
 }
 
-/// The bounds of joint `joint` for the step from `theta` after `recent`, over `ts`
-/// under velocity limit `limit` and, when given, the samples' `rates` (without them:
-/// the paper's box alone).
+/// The bounds of joint `joint` for the step from `theta`, over `ts` under velocity limit
+/// `limit` and, when given, the joint's `recent` motion held to the samples' `rates`
+/// (without them: the paper's box alone, which needs no recent motion).
 pub(crate) fn bounds(
     joint: &Joint,
     theta: f64,
-    recent: Recent,
     ts: f64,
     limit: f64,
-    rates: Option<Rates>,
+    smooth: Option<(Recent, Rates)>,
 ) -> Bounds {
     let reach = ts * limit * (1.0 - VELOCITY_MARGIN);
     let paper = (
         within_reach(theta, theta - reach, reach).max(joint.min),
         within_reach(theta, theta + reach, reach).min(joint.max),
     );
-    let Some(rates) = rates else {
+    let Some((recent, rates)) = smooth else {
         return Bounds {
             lower: paper.0,
             upper: paper.1,
@@ -165,30 +164,32 @@ mod tests {
         }
     }
 
-    const RATES: Option<Rates> = Some(Rates {
+    const RATES: Rates = Rates {
         acceleration: 20.0,
         jerk: 1e6,
-    });
+    };
 
-    fn moving(velocity: f64) -> Recent {
-        Recent {
+    /// A joint moving at `velocity` with no recent change, held to [`RATES`].
+    fn moving(velocity: f64) -> Option<(Recent, Rates)> {
+        let recent = Recent {
             velocity,
             acceleration: 0.0,
-        }
+        };
+        Some((recent, RATES))
     }
 
     #[test]
     fn the_tightest_bound_wins() {
         let j = joint(-3.0, 3.0);
         // A wide velocity box: the acceleration bound decides (0.2 rad/s ± 10·0.1 m/s).
-        let b = bounds(&j, 0.0, moving(0.2), 0.1, 100.0, RATES);
+        let b = bounds(&j, 0.0, 0.1, 100.0, moving(0.2));
         assert!((b.lower - (0.02 - 0.1)).abs() < 1e-9 && (b.upper - (0.02 + 0.1)).abs() < 1e-9);
         assert!(!b.acceleration_capped);
         // A narrow one: the velocity bound decides.
-        let b = bounds(&j, 0.0, moving(0.0), 0.1, 0.1, RATES);
+        let b = bounds(&j, 0.0, 0.1, 0.1, moving(0.0));
         assert!((b.upper - 0.01).abs() < 1e-6 && (b.lower + 0.01).abs() < 1e-6);
         // Near the upper limit there is room only to stop: v²/a ≤ distance left.
-        let b = bounds(&j, 2.999, moving(0.0), 0.1, 100.0, RATES);
+        let b = bounds(&j, 2.999, 0.1, 100.0, moving(0.0));
         let x = b.upper - 2.999;
         assert!(
             x > 0.0 && (x / 0.1).powi(2) / 10.0 <= 3.0 - b.upper + 1e-12,
@@ -196,7 +197,7 @@ mod tests {
         );
         assert!(b.upper < 3.0);
         // Without rates, the paper's box.
-        let b = bounds(&j, 0.0, moving(5.0), 0.1, 1.0, None);
+        let b = bounds(&j, 0.0, 0.1, 1.0, None);
         assert_eq!(
             (b.lower, b.upper),
             (
@@ -215,16 +216,16 @@ mod tests {
             max_jerk: 20000.0,
             ..joint(-3.0, 3.0)
         };
-        let rates = Some(Rates {
+        let rates = Rates {
             acceleration: 20.0,
             jerk: 20000.0,
-        });
+        };
         let recent = Recent {
             velocity: 0.1,
             acceleration: 2.0,
         };
         let ts = 0.004;
-        let b = bounds(&j, 0.0, recent, ts, 100.0, rates);
+        let b = bounds(&j, 0.0, ts, 100.0, Some((recent, rates)));
         let acceleration = |x: f64| (x / ts - 0.1) / ts;
         assert!((acceleration(b.upper) - 10.0).abs() < 1e-6, "{b:?}");
         assert!((acceleration(b.lower) + 6.0).abs() < 1e-6, "{b:?}");
@@ -234,7 +235,7 @@ mod tests {
     fn a_velocity_that_cannot_slow_enough_keeps_the_velocity_limit() {
         // Moving at 5 rad/s into a step whose limit is 1 rad/s, with 10 rad/s² over 0.1 s:
         // the acceleration bound cannot be met; the velocity bound holds.
-        let b = bounds(&joint(-3.0, 3.0), 0.0, moving(5.0), 0.1, 1.0, RATES);
+        let b = bounds(&joint(-3.0, 3.0), 0.0, 0.1, 1.0, moving(5.0));
         assert!(b.acceleration_capped);
         assert!(b.upper - 0.0 <= 0.1 * 1.0);
         assert_eq!(b.lower, b.upper);
@@ -253,8 +254,9 @@ mod tests {
             paper in any::<bool>(),
         ) {
             let j = joint(-1e5, 1e5);
-            let rates = (!paper).then_some(Rates { acceleration: 1e12, jerk: 1e15 });
-            let b = bounds(&j, theta, moving(velocity), ts, limit, rates);
+            let rates = Rates { acceleration: 1e12, jerk: 1e15 };
+            let recent = Recent { velocity, acceleration: 0.0 };
+            let b = bounds(&j, theta, ts, limit, (!paper).then_some((recent, rates)));
             prop_assert!(b.lower <= b.upper);
             for q in [b.lower, b.upper, b.lower + u * (b.upper - b.lower)] {
                 let q = q.clamp(b.lower, b.upper);
