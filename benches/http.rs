@@ -6,8 +6,10 @@
 //! * HTTP: the real server on 127.0.0.1 (default settings: one solve worker per core),
 //!   and two keep-alive client connections per worker (`BENCH_CONNECTIONS` sets their
 //!   number), each POSTing the request and reading the whole JSON answer, in a loop. The
-//!   client is a few lines over `TcpStream`, so that its own CPU time, taken from the
-//!   same cores, stays small.
+//!   client runs in a separate process (this bench's executable again, told by
+//!   `BENCH_CLIENT` what to load), so that its threads, buffers and allocator are not
+//!   the server's and its CPU time is counted apart. It is a few lines over `TcpStream`,
+//!   so that its own CPU time, taken from the same cores, stays small.
 //!
 //! * HTTP, joints only: the same, POSTing to `/v1/plans?fields=joints` (the plan is
 //!   stored whole; the answer's samples are each sample's time and joints);
@@ -18,8 +20,8 @@
 //! `BENCH_ROUNDS` rounds (default 3) of `BENCH_SECS` seconds each (default 5), so that
 //! drift of the machine shows up as a spread rather than a bias. Prints plans/s, the
 //! ratios to the library (over all rounds, and the median of each round's), p50/p99
-//! latency, and the process's CPU time per plan and share of the cores busy in each
-//! phase.
+//! latency, and the server's (or the library's) and the client's CPU time per plan and
+//! the share of the cores busy in each phase.
 //!
 //! Run: `cargo bench --bench http`.
 
@@ -36,6 +38,7 @@ use basplan::{Limits, PlanRequest, RobotLibrary};
 use load::{percentile, post_plans, process_cpu_seconds, run_phase};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use std::time::Duration;
 
 fn request_text() -> String {
     let path = format!(
@@ -46,6 +49,9 @@ fn request_text() -> String {
 }
 
 fn main() {
+    if let Ok(job) = std::env::var(CLIENT_JOB) {
+        return client(&job);
+    }
     // `cargo bench` passes `--bench`; this harness takes no other arguments.
     let secs: f64 = load::env_or("BENCH_SECS", 5.0);
     let rounds: usize = load::env_or("BENCH_ROUNDS", 3);
@@ -74,14 +80,21 @@ fn main() {
         }
     };
     // The phases, the library first; each HTTP phase POSTs to its own path.
-    let mut phases = vec![Phase::new("library", cores, Arc::new(lib_work), None)];
+    let mut phases = vec![Phase::new(
+        "library",
+        Load::Library(cores, Arc::new(lib_work)),
+    )];
     for (name, path) in [
         ("HTTP", "/v1/plans"),
         ("joints", "/v1/plans?fields=joints"),
         ("summary", "/v1/plans?fields=summary"),
     ] {
-        let work = post_plans(addr, path, &text);
-        phases.push(Phase::new(name, connections, Arc::new(work), Some(path)));
+        let load = Load::Http {
+            addr,
+            path,
+            connections,
+        };
+        phases.push(Phase::new(name, load));
     }
 
     println!(
@@ -95,18 +108,19 @@ fn main() {
         let mut line = format!("round {round}:");
         for phase in &mut phases {
             let before = process_cpu_seconds();
-            let (n, lat, fail) = phase.run(secs);
+            let ran = phase.run(secs);
             phase.cpu += process_cpu_seconds() - before;
-            phase.plans += n;
-            phase.failed += fail;
-            phase.latencies.extend(lat);
-            phase.rates.push(n as f64 / secs);
+            phase.client_cpu += ran.client_cpu;
+            phase.plans += ran.count;
+            phase.failed += ran.failed;
+            phase.latencies.extend(ran.latencies);
+            phase.rates.push(ran.count as f64 / secs);
         }
         let library = phases[0].rates[round - 1];
         for phase in &phases {
             let rate = phase.rates[round - 1];
             line += &format!(" {} {rate:.1} plans/s", phase.name);
-            if phase.path.is_some() {
+            if phase.path().is_some() {
                 line += &format!(" ({:.3})", rate / library);
             }
             line += ",";
@@ -125,15 +139,22 @@ fn main() {
     for phase in &mut phases {
         phase.latencies.sort();
         let rate = phase.plans as f64 / seconds;
+        let per_plan = |cpu: f64| cpu / phase.plans.max(1) as f64 * 1e3;
         println!(
-            "{:8} {rate:.1} plans/s over {} plans ({} failed); latency p50 {:.2} ms, p99 {:.2} ms; CPU {:.3} ms per plan (the whole process), cores {:.0}% busy",
+            "{:8} {rate:.1} plans/s over {} plans ({} failed); latency p50 {:.2} ms, p99 {:.2} ms; CPU per plan {:.3} ms ({}) + {:.3} ms (client), cores {:.0}% busy",
             phase.name,
             phase.plans,
             phase.failed,
             percentile(&phase.latencies, 0.5),
             percentile(&phase.latencies, 0.99),
-            phase.cpu / phase.plans.max(1) as f64 * 1e3,
-            100.0 * phase.cpu / (cores as f64 * seconds)
+            per_plan(phase.cpu),
+            if phase.path().is_some() {
+                "server"
+            } else {
+                "library"
+            },
+            per_plan(phase.client_cpu),
+            100.0 * (phase.cpu + phase.client_cpu) / (cores as f64 * seconds)
         );
     }
     for phase in phases.iter().skip(1) {
@@ -153,7 +174,7 @@ fn main() {
                 .map(|r| format!("{r:.3}"))
                 .collect::<Vec<_>>()
                 .join(", "),
-            phase.path.unwrap_or_default()
+            phase.path().unwrap_or_default()
         );
     }
 }
@@ -161,39 +182,129 @@ fn main() {
 /// A unit of work run in a closed loop.
 type Work = Arc<dyn Fn() -> bool + Send + Sync>;
 
-/// One phase of the bench: its work and what it measured over the rounds.
+/// The environment variable that makes this executable the client of one HTTP phase:
+/// `address|path|connections|seconds`.
+const CLIENT_JOB: &str = "BENCH_CLIENT";
+
+/// What a phase runs: the library on threads of this process, or a client process
+/// against the server.
+enum Load {
+    Library(usize, Work),
+    Http {
+        addr: std::net::SocketAddr,
+        path: &'static str,
+        connections: usize,
+    },
+}
+
+/// One phase of the bench: what it runs and what it measured over the rounds.
 struct Phase {
     name: &'static str,
-    threads: usize,
-    work: Work,
-    /// The HTTP path it POSTs to; `None` for the library.
-    path: Option<&'static str>,
+    load: Load,
     plans: u64,
     failed: u64,
+    /// CPU time of this process (the library's threads, or the server's).
     cpu: f64,
-    latencies: Vec<std::time::Duration>,
+    /// CPU time of the client process.
+    client_cpu: f64,
+    latencies: Vec<Duration>,
     rates: Vec<f64>,
 }
 
+/// What one run of a phase did.
+struct Ran {
+    count: u64,
+    failed: u64,
+    latencies: Vec<Duration>,
+    client_cpu: f64,
+}
+
 impl Phase {
-    fn new(name: &'static str, threads: usize, work: Work, path: Option<&'static str>) -> Self {
+    fn new(name: &'static str, load: Load) -> Self {
         Self {
             name,
-            threads,
-            work,
-            path,
+            load,
             plans: 0,
             failed: 0,
             cpu: 0.0,
+            client_cpu: 0.0,
             latencies: Vec::new(),
             rates: Vec::new(),
         }
     }
 
-    /// Runs the work for `secs`: (count, latencies, failures).
-    fn run(&self, secs: f64) -> (u64, Vec<std::time::Duration>, u64) {
-        let work = self.work.clone();
-        run_phase(self.threads, secs, move || work())
+    /// The HTTP path it POSTs to; `None` for the library.
+    fn path(&self) -> Option<&'static str> {
+        match self.load {
+            Load::Library(..) => None,
+            Load::Http { path, .. } => Some(path),
+        }
+    }
+
+    /// Runs the phase for `secs`.
+    fn run(&self, secs: f64) -> Ran {
+        match &self.load {
+            Load::Library(threads, work) => {
+                let work = work.clone();
+                let (count, latencies, failed) = run_phase(*threads, secs, move || work());
+                Ran {
+                    count,
+                    failed,
+                    latencies,
+                    client_cpu: 0.0,
+                }
+            }
+            Load::Http {
+                addr,
+                path,
+                connections,
+            } => {
+                let exe = std::env::current_exe().expect("this bench's executable");
+                let out = std::process::Command::new(exe)
+                    .env(CLIENT_JOB, format!("{addr}|{path}|{connections}|{secs}"))
+                    .output()
+                    .expect("client process");
+                assert!(out.status.success(), "client: {out:?}");
+                parse_client(&String::from_utf8_lossy(&out.stdout))
+            }
+        }
+    }
+}
+
+/// The client process: runs the job in `BENCH_CLIENT` and prints its count, failures,
+/// CPU time (s) and latencies (ns), one line each.
+fn client(job: &str) {
+    let parts: Vec<&str> = job.split('|').collect();
+    let [addr, path, connections, secs] = parts[..] else {
+        panic!("{CLIENT_JOB} must be address|path|connections|seconds, got {job}");
+    };
+    let (addr, connections, secs) = (
+        addr.parse().expect("address"),
+        connections.parse().expect("connections"),
+        secs.parse().expect("seconds"),
+    );
+    let before = process_cpu_seconds();
+    let (count, latencies, failed) =
+        run_phase(connections, secs, post_plans(addr, path, &request_text()));
+    let cpu = process_cpu_seconds() - before;
+    let ns: Vec<String> = latencies.iter().map(|l| l.as_nanos().to_string()).collect();
+    println!("{count}\n{failed}\n{cpu}\n{}", ns.join(" "));
+}
+
+/// What [`client`] printed.
+fn parse_client(text: &str) -> Ran {
+    let mut lines = text.lines();
+    let mut next = || lines.next().expect("client output line");
+    let (count, failed, cpu) = (next(), next(), next());
+    let latencies = next()
+        .split_whitespace()
+        .map(|n| Duration::from_nanos(n.parse().expect("latency")))
+        .collect();
+    Ran {
+        count: count.parse().expect("count"),
+        failed: failed.parse().expect("failures"),
+        latencies,
+        client_cpu: cpu.parse().expect("CPU"),
     }
 }
 
