@@ -113,8 +113,8 @@ pub fn plan_with(
         // The plan starts at rest: before sample 0 the joints stood at sample 0.
         let before = |back: usize, i: usize| traj.joints(k.saturating_sub(back))[i];
         for i in 0..dof {
-            // The recent motion only where the law bounds it (its divisions were a tenth
-            // of a DLS solve under the paper's law).
+            // The recent motion only where the law bounds it: the paper's box does not
+            // read it.
             let smooth = bound_acceleration.then(|| {
                 let velocity = (current[i] - before(1, i)) / ts;
                 let recent = sample_box::Recent {
