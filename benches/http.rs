@@ -100,7 +100,8 @@ fn main() {
     println!(
         "paper case 2 (kuka-iiwa7-r800, 151 samples, BAS, seed 1); {cores} cores: {cores} library threads, {cores} solve workers, {connections} client connections; {rounds} rounds of {secs} s per phase"
     );
-    // A short warm-up of every path (page faults, connection set-up, branch predictors).
+    // A short warm-up of every path (page faults, branch predictors, the server's
+    // buffers). Each client process opens its own connections, inside its phase.
     for phase in &phases {
         phase.run(1.0);
     }
@@ -264,7 +265,12 @@ impl Phase {
                     .env(CLIENT_JOB, format!("{addr}|{path}|{connections}|{secs}"))
                     .output()
                     .expect("client process");
-                assert!(out.status.success(), "client: {out:?}");
+                assert!(
+                    out.status.success(),
+                    "client process: {}, {}",
+                    out.status,
+                    String::from_utf8_lossy(&out.stderr)
+                );
                 parse_client(&String::from_utf8_lossy(&out.stdout))
             }
         }
