@@ -71,8 +71,12 @@ fn task(edit: impl FnOnce(&mut serde_json::Value)) -> Task {
         .expect("validates")
 }
 
+/// BAS with the paper's directions (`"joint"`), as every earlier run of this bench that
+/// the README quotes; the default, `"task"`, has its own row in the references.
 fn bas_task() -> Task {
-    task(|v| v["solver"] = serde_json::json!({ "algorithm": "bas", "seed": 1, "error_band": 1e-5 }))
+    task(
+        |v| v["solver"] = serde_json::json!({ "algorithm": "bas", "seed": 1, "error_band": 1e-5, "directions": "joint" }),
+    )
 }
 
 fn dls_task() -> Task {
@@ -238,7 +242,7 @@ fn references_report() {
     let karm = reference::KArm::new(&urdf_path, "joint_ee", 1e-5, 1.0, 100);
     let karm_default = reference::KArm::new(&urdf_path, "joint_ee", 1e-5, 0.5, 100);
     let (bas, dls) = (bas_task(), dls_task());
-    // BAS with its directions drawn in the task space (the `directions` option).
+    // BAS with its directions drawn in the task space (the default `directions`).
     let bas_task_space = task(
         |v| v["solver"] = serde_json::json!({ "algorithm": "bas", "seed": 1, "error_band": 1e-5, "directions": "task" }),
     );
@@ -311,7 +315,7 @@ fn references_report() {
     );
     let tt = median(tt);
     println!(
-        "BAS task dirs   {tt:.3} ms (solve)  steady max error median {:.2e} m (worst {:.2e}), {flagged_t} flagged over {rounds} seeds, FK evals median {:.0}",
+        "BAS task dirs (the default)  {tt:.3} ms (solve)  steady max error median {:.2e} m (worst {:.2e}), {flagged_t} flagged over {rounds} seeds, FK evals median {:.0}",
         median(et.clone()),
         et.iter().copied().fold(0.0, f64::max),
         median(evals_t)

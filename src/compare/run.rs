@@ -4,7 +4,7 @@
 
 use super::report::{Experiment, Report, Run};
 use super::{CompareError, CompareOptions, SweepParameter};
-use crate::solve::{Algorithm, Budget, MethodRequest, SolverRequest, SolverSettings};
+use crate::solve::{Algorithm, Budget, Directions, MethodRequest, SolverRequest, SolverSettings};
 use crate::task::TimingRequest;
 use crate::validation::{Limits, Problems};
 use crate::{PlanRequest, RobotLibrary, Task};
@@ -31,10 +31,11 @@ pub fn compare(
     cancel: &AtomicBool,
 ) -> Result<Report, CompareError> {
     options.validate().map_err(CompareError::Options)?;
-    // The paper's experiments run under the paper's constant time law unless the
-    // request names a law of its own.
+    // The paper's experiments run under the paper's constant time law, and BAS draws
+    // the paper's directions, unless the request names its own.
     let mut request = request.clone();
     request.timing.get_or_insert(TimingRequest::Constant);
+    paper_directions(&mut request.solver.method);
     let base = request
         .validate(library, limits)
         .map_err(CompareError::Request)?;
@@ -151,14 +152,23 @@ fn settings_for(
     if algorithm == base.algorithm() {
         return base.solver.clone();
     }
-    let solver = SolverRequest {
+    let mut solver = SolverRequest {
         common: request.solver.common.clone(),
         ..SolverRequest::of(algorithm)
     };
+    paper_directions(&mut solver.method);
     let mut p = Problems::default();
     // The common settings passed with the request and every default is in range, so
     // this cannot fail; the base settings stand in if it ever did.
     solver
         .validate(&mut p, limits)
         .map_or_else(|| base.solver.clone(), |(_, settings)| settings)
+}
+
+/// BAS's directions as Algorithm 1 draws them (uniform in joint space) where `method`
+/// names none: the comparison reproduces the paper's experiments.
+fn paper_directions(method: &mut MethodRequest) {
+    if let MethodRequest::Bas(bas) = method {
+        bas.directions.get_or_insert(Directions::Joint);
+    }
 }

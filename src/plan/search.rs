@@ -234,13 +234,13 @@ impl<'a> Search<'a> {
         // Where the search starts at θ_k itself, its tip is known.
         let mut fitness = match tip {
             Some(p) if !moved && !self.smooth => objective.price_known(&p),
-            _ => objective.fitness(current),
+            _ => self.solver.price_start(objective, current),
         };
         if let (false, Some(prev)) = (self.smooth, prediction) {
             // The paper's law: the prediction only where it is closer to the target.
             predict(theta, prev, &mut self.best);
             objective.clamp_into_box(&mut self.best);
-            let f = objective.fitness(&self.best);
+            let f = self.solver.price_start(objective, &self.best);
             if f < fitness {
                 fitness = f;
                 current.copy_from_slice(&self.best);

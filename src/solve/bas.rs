@@ -50,11 +50,12 @@ pub struct BasRequest {
     /// oscillations, at more cost per round (paper, Fig. 4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub explorations: Option<u64>,
-    /// Where the random directions are drawn: `joint` (uniform in joint space, as the
-    /// paper draws them; the default for a position) or `task` (uniform in the task
-    /// space, mapped through the damped pseudo-inverse of the task Jacobian; the default
-    /// when the path asks an orientation). `task` needs 2.3 times fewer evaluations on
-    /// the paper's KUKA circle at the same accuracy, and gives other numbers for a seed.
+    /// Where the random directions are drawn: `task` (the default: uniform in the task
+    /// space, mapped through the damped pseudo-inverse of the task Jacobian) or `joint`
+    /// (uniform in joint space, as the paper's Algorithm 1 draws them, and what
+    /// `compare` runs unless told otherwise). `task` needs 2.6 times fewer evaluations
+    /// on the paper's KUKA circle at the same accuracy, and gives other numbers for a
+    /// seed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub directions: Option<Directions>,
 }
@@ -86,7 +87,7 @@ impl BasRequest {
             c1: c1?,
             c2: c2?,
             explorations: n? as u32,
-            directions: self.directions,
+            directions: self.directions.unwrap_or(Directions::Task),
         })
     }
 }
@@ -116,9 +117,8 @@ pub(crate) struct BasParams {
     /// Explorations n per round: more converge in fewer rounds with less oscillation,
     /// at a higher cost per round.
     pub explorations: u32,
-    /// Where directions are drawn; `None` chooses by the sample (the task space for a
-    /// pose, joint space for a position).
-    pub directions: Option<Directions>,
+    /// Where directions are drawn.
+    pub directions: Directions,
 }
 
 /// The BAS solver, with its generator and scratch space.
@@ -243,10 +243,7 @@ impl SampleSolver for Bas {
         let mut best_fitness = start_fitness;
         self.beetle.copy_from_slice(start);
         if attempt == 0 {
-            self.in_task_dimensions = match self.params.directions {
-                Some(d) => d == Directions::Task,
-                None => objective.asks_orientation(),
-            };
+            self.in_task_dimensions = self.params.directions == Directions::Task;
             self.in_task_space = objective.task_directions() || self.in_task_dimensions;
             if self.in_task_space {
                 self.task_space.at(objective, start);

@@ -9,6 +9,11 @@
 //! clamped point is not better. The minimum-norm step never moves joints in the
 //! Jacobian's null space, which is why DLS trajectories are smooth on redundant arms.
 //!
+//! Every point DLS evaluates, its start and each trial, is evaluated with its Jacobian,
+//! whose walk along the chain gives the fitness too: an accepted trial's Jacobian is the
+//! next iteration's, so an iteration costs one evaluation, not a Jacobian and a position
+//! one after the other.
+//!
 //! Reference: C. W. Wampler, "Manipulator Inverse Kinematic Solutions Based on Vector
 //! Formulations and Damped Least-Squares Methods", IEEE Trans. SMC 16(1), 1986;
 //! S. R. Buss, "Introduction to Inverse Kinematics with Jacobian Transpose, Pseudoinverse
@@ -106,7 +111,14 @@ impl DlsParams {
 #[derive(Debug)]
 pub(crate) struct Dls {
     params: DlsParams,
+    /// The Jacobian at the round's current point.
     jacobian: TaskJacobian,
+    /// The Jacobian at the trial point.
+    at_trial: TaskJacobian,
+    /// The start [`Dls::jacobian`] was evaluated at by [`SampleSolver::price_start`],
+    /// and whether it still is (until the next round takes it).
+    priced_at: Vec<f64>,
+    priced: bool,
     step: Vec<f64>,
     trial: Vec<f64>,
 }
@@ -117,6 +129,9 @@ impl Dls {
         Self {
             params,
             jacobian: TaskJacobian::new(dof),
+            at_trial: TaskJacobian::new(dof),
+            priced_at: vec![0.0; dof],
+            priced: false,
             step: vec![0.0; dof],
             trial: vec![0.0; dof],
         }
@@ -136,37 +151,54 @@ impl SampleSolver for Dls {
         let mut fitness = start_fitness;
         let mu2 = self.params.damping * self.params.damping;
         let tol2 = self.params.tolerance * self.params.tolerance;
+        // The Jacobian at the start, when the search priced the start through this solver.
+        let mut known = std::mem::take(&mut self.priced) && same_bits(&self.priced_at, start);
         for _ in 0..self.params.iterations {
             if fitness <= tol2 {
                 break;
             }
-            objective.task_jacobian(best, &mut self.jacobian);
+            if !known {
+                objective.task_jacobian(best, &mut self.jacobian);
+            }
             if !self.jacobian.damped_step(mu2, &mut self.step) {
                 break;
             }
             let mut scale = 1.0;
-            let mut improved = false;
+            known = false;
             for _ in 0..=MAX_HALVINGS {
                 objective.clamped_step(best, &self.step, scale, &mut self.trial);
-                let f = objective.fitness(&self.trial);
+                let f = objective.fitness_and_jacobian(&self.trial, &mut self.at_trial);
                 if f < fitness {
                     fitness = f;
                     best.copy_from_slice(&self.trial);
-                    improved = true;
+                    std::mem::swap(&mut self.jacobian, &mut self.at_trial);
+                    known = true;
                     break;
                 }
                 scale *= 0.5;
             }
-            if !improved {
+            if !known {
                 break;
             }
         }
         fitness
     }
 
+    fn price_start(&mut self, objective: &mut Objective<'_>, q: &[f64]) -> f64 {
+        let f = objective.fitness_and_jacobian(q, &mut self.jacobian);
+        self.priced_at.copy_from_slice(q);
+        self.priced = true;
+        f
+    }
+
     fn is_deterministic(&self) -> bool {
         true
     }
+}
+
+/// Whether `a` and `b` hold the same values, bit for bit.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 #[cfg(test)]

@@ -55,6 +55,13 @@ pub(crate) trait SampleSolver {
         attempt: u32,
     ) -> f64;
 
+    /// The fitness of `q`, a candidate start of this sample's first round (one
+    /// evaluation). A solver that needs more there than the fitness may keep it for a
+    /// round that starts at `q`: DLS keeps the Jacobian, which gives the fitness too.
+    fn price_start(&mut self, objective: &mut Objective<'_>, q: &[f64]) -> f64 {
+        objective.fitness(q)
+    }
+
     /// Whether a round repeated from the same start gives the same answer. The plan loop
     /// stops retrying such a solver after a round that did not improve.
     fn is_deterministic(&self) -> bool {
@@ -118,8 +125,8 @@ pub(crate) mod testing {
     }
 
     /// From a start far from the target, 30 rounds lower the error by four orders of
-    /// magnitude, and every round's answer lies inside the box and is never worse than
-    /// its start.
+    /// magnitude, and every round's answer lies inside the box, is never worse than its
+    /// start, and has the fitness the round returns.
     pub(crate) fn assert_rounds_converge_inside_the_box(settings: &SolverSettings) {
         let lib = RobotLibrary::built_in().expect("robots");
         let robot = lib.get("kuka-iiwa7-r800").expect("robot");
@@ -145,7 +152,12 @@ pub(crate) mod testing {
                     "{settings:?}: joint {i} = {q} left its box"
                 );
             }
-            assert_eq!(f, objective.fitness(&best), "fitness mismatch");
+            // To the rounding of the tip: DLS prices through its Jacobian's walk.
+            let again = objective.fitness(&best);
+            assert!(
+                (f.sqrt() - again.sqrt()).abs() <= 1e-12,
+                "{settings:?}: fitness {f} against {again}"
+            );
             current.copy_from_slice(&best);
             fitness = f;
         }

@@ -116,11 +116,6 @@ impl<'a> Objective<'a> {
         self
     }
 
-    /// Whether the sample asks an orientation too.
-    pub fn asks_orientation(&self) -> bool {
-        self.orientation.is_some()
-    }
-
     /// Whether searches should keep to the task directions.
     pub fn task_directions(&self) -> bool {
         self.task_directions
@@ -170,8 +165,7 @@ impl<'a> Objective<'a> {
         match &self.orientation {
             None => {
                 let p = self.chain.position(q);
-                self.last.joints[..q.len()].copy_from_slice(q);
-                self.last.tip = Some(p);
+                self.remember(q, p);
                 self.price(&p)
             }
             Some(w) => {
@@ -181,8 +175,15 @@ impl<'a> Objective<'a> {
         }
     }
 
-    /// The tip position at `q` when it was the last point [`Objective::fitness`]
-    /// evaluated (bit for bit) and only positions count: what [`Chain::position`] gives.
+    /// Keeps `p` as the tip at `q`, the last point evaluated.
+    fn remember(&mut self, q: &[f64], p: Vector3<f64>) {
+        self.last.joints[..q.len()].copy_from_slice(q);
+        self.last.tip = Some(p);
+    }
+
+    /// The tip position at `q` when it was the last point [`Objective::fitness`] (or
+    /// [`Objective::fitness_and_jacobian`]) evaluated (bit for bit) and only positions
+    /// count: what [`Chain::position`] gives (or the Jacobian's walk, equal to rounding).
     pub fn known_tip(&self, q: &[f64]) -> Option<Vector3<f64>> {
         let same = |a: &[f64]| a.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits());
         self.last.tip.filter(|_| same(&self.last.joints[..q.len()]))
@@ -256,13 +257,16 @@ impl<'a> Objective<'a> {
 
     /// The task Jacobian and residual at `q` into `jacobian` (counted as one
     /// forward-kinematics evaluation): position rows, and scaled orientation rows when
-    /// the sample asks an orientation (`task_jacobian.rs`).
-    pub(crate) fn task_jacobian(&mut self, q: &[f64], jacobian: &mut TaskJacobian) {
+    /// the sample asks an orientation (`task_jacobian.rs`). Returns the fitness of `q`
+    /// from the same walk along the chain (equal to [`Objective::fitness`] to rounding).
+    pub(crate) fn task_jacobian(&mut self, q: &[f64], jacobian: &mut TaskJacobian) -> f64 {
         self.evaluations += 1;
         let Some(w) = self.orientation else {
             jacobian.is_pose = false;
-            jacobian.residual = self.target - self.chain.position_jacobian(q, &mut jacobian.linear);
-            return;
+            let p = self.chain.position_jacobian(q, &mut jacobian.linear);
+            jacobian.residual = self.target - p;
+            jacobian.tip = p;
+            return self.price(&p);
         };
         let (r, p) = self
             .chain
@@ -283,7 +287,19 @@ impl<'a> Objective<'a> {
             *col = nalgebra::Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z);
         }
         jacobian.is_pose = true;
+        jacobian.tip = p;
         let e = self.target - p;
         jacobian.pose_residual = nalgebra::Vector6::new(e.x, e.y, e.z, turn.x, turn.y, turn.z);
+        self.price_frame(&w, &r, &p)
+    }
+
+    /// [`Objective::task_jacobian`] at a point a search moves to: its tip, when only
+    /// positions count, is then known as a [`Objective::fitness`] evaluation's is.
+    pub(crate) fn fitness_and_jacobian(&mut self, q: &[f64], jacobian: &mut TaskJacobian) -> f64 {
+        let f = self.task_jacobian(q, jacobian);
+        if !jacobian.is_pose {
+            self.remember(q, jacobian.tip);
+        }
+        f
     }
 }

@@ -21,6 +21,8 @@ pub(crate) struct TaskJacobian {
     pub(crate) pose: Vec<Vector6<f64>>,
     /// Whether the rows are the pose's (six) or the position's (three).
     pub(crate) is_pose: bool,
+    /// The tip position `p`.
+    pub(crate) tip: Vector3<f64>,
     /// The position residual `p_d − p`.
     pub(crate) residual: Vector3<f64>,
     /// The pose residual `[p_d − p; s·e_ω]`.
@@ -49,6 +51,47 @@ fn damped_solve<const R: usize>(
         return false;
     };
     transpose_times(columns, &y, step);
+    true
+}
+
+/// [`damped_solve`] for the three position rows, written out on the six entries of the
+/// symmetric `JJᵀ + μ²I` that a Cholesky factor reads: the same operations in the same
+/// order as nalgebra's generic factor and triangular solves (the same bits), without
+/// their loops over views; the generic form was an eighth of a DLS plan.
+fn damped_solve_position(
+    columns: &[Vector3<f64>],
+    e: &Vector3<f64>,
+    mu2: f64,
+    step: &mut [f64],
+) -> bool {
+    let (mut a00, mut a10, mut a20, mut a11, mut a21, mut a22) = (mu2, 0.0, 0.0, mu2, 0.0, mu2);
+    for c in columns {
+        a00 += c.x * c.x;
+        a10 += c.y * c.x;
+        a20 += c.z * c.x;
+        a11 += c.y * c.y;
+        a21 += c.z * c.y;
+        a22 += c.z * c.z;
+    }
+    // A pivot that is not positive (or not a number) does not factor.
+    let root = |v: f64| (v > 0.0).then(|| v.sqrt());
+    let Some(d0) = root(a00) else { return false };
+    let (l10, l20) = (a10 / d0, a20 / d0);
+    let Some(d1) = root(a11 - l10 * l10) else {
+        return false;
+    };
+    let l21 = (a21 - l10 * l20) / d1;
+    let Some(d2) = root(a22 - l20 * l20 - l21 * l21) else {
+        return false;
+    };
+    // L·z = e, then Lᵀ·y = z.
+    let z0 = e.x / d0;
+    let z1 = (e.y - z0 * l10) / d1;
+    let z2 = (e.z - z0 * l20 - z1 * l21) / d2;
+    let y2 = z2 / d2;
+    let y1 = (z1 - l21 * y2) / d1;
+    let y0 = (z0 - (l10 * y1 + l20 * y2)) / d0;
+    transpose_times(columns, &Vector3::new(y0, y1, y2), step);
     true
 }
 
@@ -85,6 +128,7 @@ impl TaskJacobian {
             angular: vec![Vector3::zeros(); dof],
             pose: vec![Vector6::zeros(); dof],
             is_pose: false,
+            tip: Vector3::zeros(),
             residual: Vector3::zeros(),
             pose_residual: Vector6::zeros(),
         }
@@ -96,7 +140,7 @@ impl TaskJacobian {
         if self.is_pose {
             damped_solve(&self.pose, &self.pose_residual, mu2, step)
         } else {
-            damped_solve(&self.linear, &self.residual, mu2, step)
+            damped_solve_position(&self.linear, &self.residual, mu2, step)
         }
     }
 
@@ -141,5 +185,41 @@ impl TaskJacobian {
             }
         }
         dir.iter().map(|d| d * d).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The written-out position solve gives nalgebra's generic Cholesky solve bit for
+    /// bit, on well and badly conditioned Jacobians, and refuses what it refuses.
+    #[test]
+    fn the_position_solve_is_the_generic_one_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for case in 0..2000 {
+            let scale = [1.0, 1e-3, 1e-6][case % 3];
+            let columns: Vec<Vector3<f64>> = (0..7)
+                .map(|_| Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0) * scale))
+                .collect();
+            let e = Vector3::from_fn(|_, _| rng.random_range(-1e-3..1e-3));
+            let mu2 = [1e-4, 1e-12, 0.0][case % 3];
+            let (mut ours, mut generic) = ([0.0; 7], [0.0; 7]);
+            let solved = damped_solve_position(&columns, &e, mu2, &mut ours);
+            assert_eq!(solved, damped_solve(&columns, &e, mu2, &mut generic));
+            let bits = |s: &[f64; 7]| s.map(f64::to_bits);
+            assert_eq!(bits(&ours), bits(&generic), "case {case}");
+        }
+        let singular = vec![Vector3::new(1.0, 0.0, 0.0); 7];
+        let mut step = [0.0; 7];
+        assert!(!damped_solve_position(
+            &singular,
+            &Vector3::x(),
+            0.0,
+            &mut step
+        ));
+        let nan = vec![Vector3::new(f64::NAN, 0.0, 0.0); 7];
+        assert!(!damped_solve_position(&nan, &Vector3::x(), 1e-4, &mut step));
     }
 }

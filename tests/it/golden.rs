@@ -22,6 +22,15 @@
 //! cases, 300 for the SCARA's): a search that starts at the sample before prices it
 //! from that sample's tip, already known, instead of evaluating it again. No hash moved.
 //!
+//! Issue 19 then made `"directions": "task"` BAS's default. The entries recorded with
+//! the paper's joint-space directions now name them (`"directions": "joint"`) and keep
+//! their hashes; the two `task` entries are what a request that names none now gets.
+//!
+//! Issue 19 then had DLS evaluate each trial with its Jacobian (whose walk along the
+//! chain gives the position too) and start from the Jacobian at the prediction: its
+//! counts fell to 435, 427, 601 and 563 (from 719, 703, 901, 804), one evaluation per
+//! iteration instead of two. No hash moved.
+//!
 //! A change that alters any hash changes what the planner computes and must say so.
 
 use crate::support::requests::{example, run};
@@ -44,7 +53,7 @@ fn joint_hash(traj: &basplan::Trajectory) -> u64 {
 /// (request file, solver, joint hash, FK evaluations, flagged samples). `ws` is the
 /// paper's KUKA case with a workspace box that cuts the circle's top.
 const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
-    // BAS's directions drawn in the task space (issue 19's option).
+    // BAS's directions drawn in the task space (issue 19's option, now the default).
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"bas","directions":"task","seed":7}"#,
@@ -61,14 +70,14 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     ),
     (
         "paper-case1-five-link.json",
-        r#"{"algorithm":"bas","seed":7}"#,
+        r#"{"algorithm":"bas","directions":"joint","seed":7}"#,
         0xb77d7f2fb6cfad90,
         33477,
         0,
     ),
     (
         "paper-case1-five-link.json",
-        r#"{"algorithm":"bas","predict":false,"seed":7}"#,
+        r#"{"algorithm":"bas","directions":"joint","predict":false,"seed":7}"#,
         0x063cb0d8432f35f5,
         70384,
         0,
@@ -77,7 +86,7 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
         "paper-case1-five-link.json",
         r#"{"algorithm":"dls","seed":7}"#,
         0x888cf7370958d5d4,
-        719,
+        435,
         0,
     ),
     (
@@ -110,14 +119,14 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     ),
     (
         "paper-case2-iiwa7.json",
-        r#"{"algorithm":"bas","seed":7}"#,
+        r#"{"algorithm":"bas","directions":"joint","seed":7}"#,
         0xace2e821764bed54,
         19557,
         0,
     ),
     (
         "paper-case2-iiwa7.json",
-        r#"{"algorithm":"bas","predict":false,"seed":7}"#,
+        r#"{"algorithm":"bas","directions":"joint","predict":false,"seed":7}"#,
         0xab87ef78feb5a237,
         37408,
         0,
@@ -126,7 +135,7 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
         "paper-case2-iiwa7.json",
         r#"{"algorithm":"dls","seed":7}"#,
         0x7425931247455a49,
-        703,
+        427,
         0,
     ),
     (
@@ -159,14 +168,14 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     ),
     (
         "urdf-scara-lift.json",
-        r#"{"algorithm":"bas","seed":7}"#,
+        r#"{"algorithm":"bas","directions":"joint","seed":7}"#,
         0x143092b5485d5b1a,
         16907,
         0,
     ),
     (
         "urdf-scara-lift.json",
-        r#"{"algorithm":"bas","predict":false,"seed":7}"#,
+        r#"{"algorithm":"bas","directions":"joint","predict":false,"seed":7}"#,
         0xf8cfcf45979417d8,
         66320,
         0,
@@ -175,7 +184,7 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
         "urdf-scara-lift.json",
         r#"{"algorithm":"dls","seed":7}"#,
         0x46c9f08f11749ba1,
-        901,
+        601,
         0,
     ),
     (
@@ -208,14 +217,14 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     ),
     (
         "ws",
-        r#"{"algorithm":"bas","seed":7}"#,
+        r#"{"algorithm":"bas","directions":"joint","seed":7}"#,
         0xa016d2a375ce0556,
         344709,
         52,
     ),
     (
         "ws",
-        r#"{"algorithm":"bas","predict":false,"seed":7}"#,
+        r#"{"algorithm":"bas","directions":"joint","predict":false,"seed":7}"#,
         0x2275fe1482b4ec34,
         349664,
         51,
@@ -224,7 +233,7 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
         "ws",
         r#"{"algorithm":"dls","seed":7}"#,
         0x45896bc5ededc13d,
-        804,
+        563,
         38,
     ),
 ];

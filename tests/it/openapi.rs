@@ -223,6 +223,11 @@ fn errors_with(
     algorithm: Option<&str>,
 ) -> Vec<String> {
     let mut req = paper_case2();
+    if let Some(algorithm) = algorithm {
+        // That algorithm's parameters alone (the example's solver names BAS's
+        // `directions`, which another algorithm refuses).
+        req["solver"] = serde_json::json!({ "algorithm": algorithm, "seed": 1 });
+    }
     let (parent, key) = pointer.rsplit_once('/').expect("pointer");
     let parent = if parent.is_empty() { "" } else { parent };
     req.pointer_mut(parent).expect("parent")[key] = v.clone();
@@ -247,9 +252,6 @@ fn errors_with(
         if key == "w" {
             req["velocity_limit"]["h"] = Value::from(1e4);
         }
-    }
-    if let Some(algorithm) = algorithm {
-        req["solver"]["algorithm"] = Value::from(algorithm);
     }
     if key == "elite" {
         // The elite bound is the population's; check it at the largest population.

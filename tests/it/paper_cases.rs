@@ -7,20 +7,30 @@ use serde_json::json;
 
 const SEEDS: [u64; 6] = [1, 2, 3, 42, 1234, 987_654_321];
 
-/// Plans `file` with BAS for every seed, holds the oracle's steady-state error to
-/// `bound`, and requires every sample inside the band.
+/// Plans `file` with BAS for every seed, with the paper's directions and with the
+/// default ones, holds the oracle's steady-state error to `bound`, and requires every
+/// sample inside the band.
 fn assert_case_over_seeds(file: &str, bound: f64) {
     let req = example(file);
-    for seed in SEEDS {
-        let req = with_solver(&req, json!({ "algorithm": "bas", "seed": seed }));
-        let (traj, checked) = checked_run(&req);
-        assert_eq!(checked.samples, 151);
-        assert!(
-            checked.steady_max_error <= bound,
-            "{file} seed {seed}: steady-state max error {}",
-            checked.steady_max_error
-        );
-        assert_eq!(traj.summary().flagged_samples, 0, "{file} seed {seed}");
+    for directions in [json!("joint"), json!(null)] {
+        for seed in SEEDS {
+            let mut solver = json!({ "algorithm": "bas", "seed": seed });
+            if !directions.is_null() {
+                solver["directions"] = directions.clone();
+            }
+            let (traj, checked) = checked_run(&with_solver(&req, solver));
+            assert_eq!(checked.samples, 151);
+            assert!(
+                checked.steady_max_error <= bound,
+                "{file} seed {seed} directions {directions}: steady-state max error {}",
+                checked.steady_max_error
+            );
+            assert_eq!(
+                traj.summary().flagged_samples,
+                0,
+                "{file} seed {seed} directions {directions}"
+            );
+        }
     }
 }
 
@@ -46,7 +56,7 @@ fn plain_algorithm_1_without_prediction_also_meets_the_band() {
         for seed in [7, 8, 9] {
             let req = with_solver(
                 &req,
-                json!({ "algorithm": "bas", "seed": seed, "predict": false }),
+                json!({ "algorithm": "bas", "seed": seed, "predict": false, "directions": "joint" }),
             );
             let (_, checked) = checked_run(&req);
             assert!(
