@@ -19,6 +19,7 @@
 //! S. R. Buss, "Introduction to Inverse Kinematics with Jacobian Transpose, Pseudoinverse
 //! and Damped Least Squares methods" (2004).
 
+use super::objective::same_bits;
 use super::task_jacobian::TaskJacobian;
 use super::{Objective, SampleSolver};
 use crate::validation::{Count, Documented, Limits, Problems, Range};
@@ -194,11 +195,6 @@ impl SampleSolver for Dls {
     fn is_deterministic(&self) -> bool {
         true
     }
-}
-
-/// Whether `a` and `b` hold the same values, bit for bit.
-fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 #[cfg(test)]

@@ -46,6 +46,12 @@ impl Workspace {
     }
 }
 
+/// Whether `a` and `b` hold the same joint values, bit for bit: what a cached evaluation
+/// at `a` may stand in for at `b`.
+pub(crate) fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// One sample's objective inside its box.
 #[derive(Debug)]
 pub struct Objective<'a> {
@@ -185,8 +191,9 @@ impl<'a> Objective<'a> {
     /// [`Objective::fitness_and_jacobian`]) evaluated (bit for bit) and only positions
     /// count: what [`Chain::position`] gives (or the Jacobian's walk, equal to rounding).
     pub fn known_tip(&self, q: &[f64]) -> Option<Vector3<f64>> {
-        let same = |a: &[f64]| a.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits());
-        self.last.tip.filter(|_| same(&self.last.joints[..q.len()]))
+        self.last
+            .tip
+            .filter(|_| same_bits(&self.last.joints[..q.len()], q))
     }
 
     /// Fitness of `a` and of `b` (two forward-kinematics evaluations, side by side when

@@ -57,7 +57,7 @@ fn damped_solve<const R: usize>(
 /// [`damped_solve`] for the three position rows, written out on the six entries of the
 /// symmetric `JJᵀ + μ²I` that a Cholesky factor reads: the same operations in the same
 /// order as nalgebra's generic factor and triangular solves (the same bits), without
-/// their loops over views; the generic form was an eighth of a DLS plan.
+/// their loops over views (the generic form was 12% of a DLS solve in `perf`).
 fn damped_solve_position(
     columns: &[Vector3<f64>],
     e: &Vector3<f64>,
