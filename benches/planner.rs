@@ -13,7 +13,8 @@
 //!   over 31 rounds: the `k` crate's Jacobian IK, a minimal DLS, and forward kinematics
 //!   of a minimal chain of 3×3 rotations and of `k`, with each ratio. basplan's times
 //!   there are its plans' own `solve_ms`: the IK work the references do, without the
-//!   executable-motion stage they do not have;
+//!   executable-motion stage they do not have. Each DLS runs twice in a row per round,
+//!   the first time cold (after the other references), the second warm;
 //! * BAS and DLS holding the flange's orientation on the same circle, against `k` with
 //!   the full pose constrained;
 //! * the same circle for 400 s with each redundancy objective: band, limit margin,
@@ -259,6 +260,7 @@ fn references_report() {
     }
     let rounds = 31;
     let (mut tb, mut tk, mut td, mut tm) = (vec![], vec![], vec![], vec![]);
+    let (mut td_cold, mut tm_cold) = (vec![], vec![]);
     let (mut tk_default, mut ek_default) = (vec![], 0.0);
     let (mut fb, mut fm, mut fk) = (vec![], vec![], vec![]);
     let (mut tt, mut et, mut flagged_t, mut evals_t) = (vec![], vec![], 0, vec![]);
@@ -281,12 +283,19 @@ fn references_report() {
             karm_default.circle(&targets, &start, settle)
         })
         .position;
-        let r = plan(&dls);
-        td.push(r.summary().solve_ms);
-        ed = r.summary().steady_state.max_error;
-        em = timed(&mut tm, || {
-            reference::minimal_dls(&minimal, &targets, &start, (0.01, 20, tolerance), settle)
-        });
+        // Each DLS twice in a row: a tenth of a millisecond is short enough that the
+        // first run after the other references mostly refills the caches with its code
+        // and data (basplan's plan loop has more of both than the minimal loop), so the
+        // first is the cold figure and the second the warm one.
+        let minimal_dls =
+            || reference::minimal_dls(&minimal, &targets, &start, (0.01, 20, tolerance), settle);
+        for times in [&mut td_cold, &mut td] {
+            let r = plan(&dls);
+            times.push(r.summary().solve_ms);
+            ed = r.summary().steady_state.max_error;
+        }
+        timed(&mut tm_cold, minimal_dls);
+        em = timed(&mut tm, minimal_dls);
         fb.push(fk_ns_of(fk_calls, |q: &[f64]| chain.position(q)));
         fm.push(fk_ns_of(fk_calls, |q: &[f64]| minimal.position(q)));
         fk.push(fk_ns_of(fk_calls / 10, |q: &[f64]| karm.position(q)));
@@ -335,9 +344,18 @@ fn references_report() {
             "BAS {name:7} dirs {flagged} flagged over {seeds} seeds, worst steady max error {worst:.2e} m"
         );
     }
-    println!("DLS             {td:.3} ms (solve)  steady max error {ed:.2e} m");
-    println!("minimal DLS     {tm:.3} ms  steady max error {em:.2e} m");
-    println!("DLS / minimal   {:.2}", td / tm);
+    let (td_cold, tm_cold) = (median(td_cold), median(tm_cold));
+    println!(
+        "DLS             {td:.3} ms (solve; warm, cold {td_cold:.3} ms)  steady max error {ed:.2e} m"
+    );
+    println!(
+        "minimal DLS     {tm:.3} ms (warm, cold {tm_cold:.3} ms)  steady max error {em:.2e} m"
+    );
+    println!(
+        "DLS / minimal   {:.2} warm, {:.2} cold",
+        td / tm,
+        td_cold / tm_cold
+    );
     println!(
         "FK position     basplan {fb:.1} ns  minimal chain {fm:.1} ns  k {fk:.1} ns  basplan / minimal {:.2}",
         fb / fm

@@ -75,8 +75,6 @@ pub fn plan_with(
     let mut lower = vec![0.0; dof];
     let mut upper = vec![0.0; dof];
     let mut current = task.initial_joints.clone();
-    // The joints of the last two samples, copied out of the trajectory being pushed to.
-    let (mut theta, mut prev) = (vec![0.0; dof], vec![0.0; dof]);
     let mut counters = Counters::default();
     let mut capped_from = None;
     let bound_acceleration = task.law.bounds_sample_acceleration();
@@ -107,9 +105,6 @@ pub fn plan_with(
         }
         let t_k = task.time(k);
         task.velocity.limits_at(t_k, &mut limit);
-        if k > 0 {
-            prev.copy_from_slice(traj.joints(k - 1));
-        }
         // The plan starts at rest: before sample 0 the joints stood at sample 0.
         let before = |back: usize, i: usize| traj.joints(k.saturating_sub(back))[i];
         for i in 0..dof {
@@ -147,10 +142,11 @@ pub fn plan_with(
         if bound_acceleration || task.redundancy.is_some() || task.orientation().is_some() {
             objective = objective.in_task_directions();
         }
-        theta.copy_from_slice(traj.joints(k));
+        // Samples k − 1, k − 2 and k − 3, as many as there are.
+        let earlier = [1, 2, 3].map(|back| traj.joints(k.saturating_sub(back)));
         let before = search::Before {
-            theta: &theta,
-            previous: (k > 0).then_some(prev.as_slice()),
+            theta: traj.joints(k),
+            earlier: &earlier[..k.min(earlier.len())],
             score: previous_score,
             tip: task.orientation().is_none().then_some(tip),
         };

@@ -8,6 +8,15 @@
 //! leaves the searcher only the path's curvature to correct and cuts the evaluations per
 //! sample by about half.
 //!
+//! A solver whose steps lie in the task directions (DLS; BAS drawing in the task space)
+//! leaves no drift in the null space, so its samples are smooth to the accuracy it
+//! reaches, and the constant-acceleration prediction `3θ_k − 3θ_{k−1} + θ_{k−2}` leaves
+//! it only the path's third difference: on the paper's KUKA circle DLS then needs one
+//! iteration a sample (303 evaluations against 427) and BAS half its evaluations. That
+//! prediction triples the samples' own scatter, though, so it is the candidate only
+//! where it would have predicted the sample before better than the first-order one.
+//! The paper's joint-space draws wander in the null space and keep the first order.
+//!
 //! A rest-to-rest plan's samples must also be smooth to the third difference (the box
 //! holds them to shares of the acceleration and jerk limits), and a searcher's own
 //! scatter inside the error band, sample after sample, is noise of the size of the band:
@@ -41,6 +50,30 @@ fn predict(theta: &[f64], previous: &[f64], out: &mut [f64]) {
     }
 }
 
+/// The constant-acceleration prediction `3θ_k − 3θ_{k−1} + θ_{k−2}`, into `out`.
+fn predict_second_order(theta: &[f64], previous: &[f64], before: &[f64], out: &mut [f64]) {
+    for (((o, &t), &p), &b) in out.iter_mut().zip(theta).zip(previous).zip(before) {
+        *o = 3.0 * (t - p) + b;
+    }
+}
+
+/// Whether the constant-acceleration prediction would have put sample `k` (`theta`)
+/// nearer, in joint space, than the constant-velocity one, from `earlier` (samples
+/// `k − 1`, `k − 2`, `k − 3`). Its error is the path's third difference where the other's
+/// is its second, but it triples the samples' own scatter where the other doubles it:
+/// the last sample tells which of the two dominates, at no evaluation.
+fn second_order_predicted_better(theta: &[f64], earlier: &[&[f64]]) -> bool {
+    let &[p1, p2, p3] = earlier else {
+        return false;
+    };
+    let (mut first, mut second) = (0.0, 0.0);
+    for i in 0..theta.len() {
+        first += (theta[i] - (2.0 * p1[i] - p2[i])).powi(2);
+        second += (theta[i] - (3.0 * (p1[i] - p2[i]) + p3[i])).powi(2);
+    }
+    second < first
+}
+
 /// The smallest root in (0, 1] of `a·u² + b·u + c` (with `c > 0`).
 fn smallest_root(a: f64, b: f64, c: f64) -> Option<f64> {
     let roots = if a.abs() < 1e-300 {
@@ -68,13 +101,14 @@ pub(crate) struct Found {
     pub rounds: u64,
 }
 
-/// What the search of a sample starts from: the sample before it.
+/// What the search of a sample starts from: the samples before it.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Before<'a> {
     /// The joints of sample `k`, θ_k.
     pub theta: &'a [f64],
-    /// The joints of sample `k − 1`, when there is one.
-    pub previous: Option<&'a [f64]>,
+    /// The joints of samples `k − 1`, `k − 2` and `k − 3`, newest first, as many as
+    /// there are.
+    pub earlier: &'a [&'a [f64]],
     /// What sample `k` scored (see [`Bands::accepts`]).
     pub score: f64,
     /// The tip position at θ_k when only positions count (with an orientation, the
@@ -219,13 +253,13 @@ impl<'a> Search<'a> {
     ) -> Result<Found, PlanError> {
         let Before {
             theta,
-            previous,
+            earlier,
             score: previous_score,
             tip,
         } = *before;
         // The search starts inside the box. The paper's box holds θ_k; the acceleration
         // bound may not (a joint moving fast cannot stop within one step).
-        let prediction = previous.filter(|_| self.task.predict);
+        let prediction = earlier.first().copied().filter(|_| self.task.predict);
         current.copy_from_slice(theta);
         if let (true, Some(prev)) = (self.smooth, prediction) {
             predict(theta, prev, current);
@@ -237,8 +271,16 @@ impl<'a> Search<'a> {
             _ => self.solver.price_start(objective, current),
         };
         if let (false, Some(prev)) = (self.smooth, prediction) {
-            // The paper's law: the prediction only where it is closer to the target.
-            predict(theta, prev, &mut self.best);
+            // The paper's law: the prediction only where it is closer to the target. A
+            // solver whose samples move in the task directions only, without a drift in
+            // the null space, has samples smooth enough for the second-order one.
+            if self.solver.moves_in_task_directions_only()
+                && second_order_predicted_better(theta, earlier)
+            {
+                predict_second_order(theta, prev, earlier[1], &mut self.best);
+            } else {
+                predict(theta, prev, &mut self.best);
+            }
             objective.clamp_into_box(&mut self.best);
             let f = self.solver.price_start(objective, &self.best);
             if f < fitness {

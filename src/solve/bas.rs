@@ -296,6 +296,12 @@ impl SampleSolver for Bas {
         self.last_improved = best_fitness < start_fitness;
         best_fitness
     }
+
+    /// Directions drawn in the task space are combinations of the task Jacobian's rows;
+    /// the paper's, uniform in joint space, wander in the null space too.
+    fn moves_in_task_directions_only(&self) -> bool {
+        self.params.directions == Directions::Task
+    }
 }
 
 #[cfg(test)]

@@ -192,6 +192,11 @@ impl SampleSolver for Dls {
         f
     }
 
+    /// The minimum-norm step `Jᵀ(JJᵀ + μ²I)⁻¹e` lies in the row space of `J`.
+    fn moves_in_task_directions_only(&self) -> bool {
+        true
+    }
+
     fn is_deterministic(&self) -> bool {
         true
     }

@@ -62,6 +62,13 @@ pub(crate) trait SampleSolver {
         objective.fitness(q)
     }
 
+    /// Whether every step this solver takes lies in the task directions (the row space
+    /// of the task Jacobian), so that its samples carry no drift in the null space, and
+    /// the plan may predict them to second order (`crate::plan`'s search).
+    fn moves_in_task_directions_only(&self) -> bool {
+        false
+    }
+
     /// Whether a round repeated from the same start gives the same answer. The plan loop
     /// stops retrying such a solver after a round that did not improve.
     fn is_deterministic(&self) -> bool {

@@ -31,6 +31,14 @@
 //! counts fell to 435, 427, 601 and 563 (from 719, 703, 901, 804), one evaluation per
 //! iteration instead of two. No hash moved.
 //!
+//! Issue 19 then let the solvers whose steps lie in the task directions (DLS, and BAS
+//! with `task` directions) start from the second-order prediction `3θ_k − 3θ_{k−1} +
+//! θ_{k−2}` wherever it would have predicted the sample before better than the
+//! first-order one: their six entries moved (DLS to 303, 303, 601 and 476 evaluations
+//! from 435, 427, 601 and 563; `task` BAS to 3,771 and 3,307 from 7,387 and 7,403), with
+//! no more flagged samples. The paper's joint-space draws and the population methods
+//! keep the first-order prediction and their hashes.
+//!
 //! A change that alters any hash changes what the planner computes and must say so.
 
 use crate::support::requests::{example, run};
@@ -57,15 +65,15 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"bas","directions":"task","seed":7}"#,
-        0x5d48db41676889f5,
-        7387,
+        0x6dda27052da3cebc,
+        3771,
         0,
     ),
     (
         "paper-case2-iiwa7.json",
         r#"{"algorithm":"bas","directions":"task","seed":7}"#,
-        0x2fc82d1e0233c52a,
-        7403,
+        0xc0f4020cb48fa2ee,
+        3307,
         0,
     ),
     (
@@ -85,8 +93,8 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"dls","seed":7}"#,
-        0x888cf7370958d5d4,
-        435,
+        0x969d9913d6aca390,
+        303,
         0,
     ),
     (
@@ -134,8 +142,8 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "paper-case2-iiwa7.json",
         r#"{"algorithm":"dls","seed":7}"#,
-        0x7425931247455a49,
-        427,
+        0xad06461115f1a23f,
+        303,
         0,
     ),
     (
@@ -183,7 +191,7 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "urdf-scara-lift.json",
         r#"{"algorithm":"dls","seed":7}"#,
-        0x46c9f08f11749ba1,
+        0xcb2f461b430313c7,
         601,
         0,
     ),
@@ -232,8 +240,8 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "ws",
         r#"{"algorithm":"dls","seed":7}"#,
-        0x45896bc5ededc13d,
-        563,
+        0x6c80cac9693d02b0,
+        476,
         38,
     ),
 ];
