@@ -9,13 +9,14 @@
 //! sample by about half.
 //!
 //! A solver whose steps lie in the task directions (DLS; BAS drawing in the task space)
-//! leaves no drift in the null space, so its samples are smooth to the accuracy it
-//! reaches, and the constant-acceleration prediction `3θ_k − 3θ_{k−1} + θ_{k−2}` leaves
-//! it only the path's third difference: on the paper's KUKA circle DLS then needs one
-//! iteration a sample (303 evaluations against 427) and BAS half its evaluations. That
-//! prediction triples the samples' own scatter, though, so it is the candidate only
-//! where it would have predicted the sample before better than the first-order one.
-//! The paper's joint-space draws wander in the null space and keep the first order.
+//! adds no scatter in the null space, so its samples are smooth to the accuracy it
+//! reaches, and a second-order prediction, which adds most of the second difference
+//! `θ_k − 2θ_{k−1} + θ_{k−2}`, leaves it little of the path's curvature: on the paper's
+//! KUKA circle DLS then needs about one iteration a sample (314 evaluations against
+//! 427) and task-space BAS a third fewer. That prediction amplifies the samples' own
+//! scatter more, so it is the candidate only where it would have predicted the sample
+//! before better than the first-order one. The paper's joint-space draws scatter in the
+//! null space and keep the first order.
 //!
 //! A rest-to-rest plan's samples must also be smooth to the third difference (the box
 //! holds them to shares of the acceleration and jerk limits), and a searcher's own
@@ -50,28 +51,41 @@ fn predict(theta: &[f64], previous: &[f64], out: &mut [f64]) {
     }
 }
 
-/// The constant-acceleration prediction `3θ_k − 3θ_{k−1} + θ_{k−2}`, into `out`.
+/// The share of the second difference the second-order prediction adds. A search in
+/// the task directions never corrects the null space, so there each sample's prediction
+/// alone moves the joints: with a share `c` the null-space motion follows
+/// `n_{k+1} = 2n_k − n_{k−1} + c·(n_k − 2n_{k−1} + n_{k−2})`, whose roots are 1, 1 and `c`.
+/// The double root is the first-order prediction's constant drift; `c = 1` would make it
+/// a triple root and the drift quadratic (on the KUKA circle DLS's joint travel rose by
+/// 20%, its largest step from 0.010 to 0.029 rad). At 0.75 the extra mode decays by a
+/// quarter a sample: the joint travel rises by 1.0%, the largest step by 3%, and DLS still
+/// needs about one iteration a sample (314 evaluations; 303 at `c = 1`, 427 without).
+const SECOND_ORDER_SHARE: f64 = 0.75;
+
+/// The prediction `2θ_k − θ_{k−1} + c·(θ_k − 2θ_{k−1} + θ_{k−2})` with
+/// `c` = [`SECOND_ORDER_SHARE`], into `out`.
 fn predict_second_order(theta: &[f64], previous: &[f64], before: &[f64], out: &mut [f64]) {
     for (((o, &t), &p), &b) in out.iter_mut().zip(theta).zip(previous).zip(before) {
-        *o = 3.0 * (t - p) + b;
+        *o = 2.0 * t - p + SECOND_ORDER_SHARE * (t - 2.0 * p + b);
     }
 }
 
-/// Whether the constant-acceleration prediction would have put sample `k` (`theta`)
-/// nearer, in joint space, than the constant-velocity one, from `earlier` (samples
-/// `k − 1`, `k − 2`, `k − 3`). Its error is the path's third difference where the other's
-/// is its second, but it triples the samples' own scatter where the other doubles it:
-/// the last sample tells which of the two dominates, at no evaluation.
+/// Whether [`predict_second_order`] would have put sample `k` (`theta`) nearer, in joint
+/// space, than the first-order prediction, from `earlier` (samples `k − 1`, `k − 2`,
+/// `k − 3`). It leaves less of the path's curvature, but amplifies the samples' own
+/// scatter more: the last sample tells which of the two dominates, at no evaluation.
 fn second_order_predicted_better(theta: &[f64], earlier: &[&[f64]]) -> bool {
     let &[p1, p2, p3] = earlier else {
         return false;
     };
-    let (mut first, mut second) = (0.0, 0.0);
+    let mut second = [0.0; 1];
+    let (mut first_error, mut second_error) = (0.0, 0.0);
     for i in 0..theta.len() {
-        first += (theta[i] - (2.0 * p1[i] - p2[i])).powi(2);
-        second += (theta[i] - (3.0 * (p1[i] - p2[i]) + p3[i])).powi(2);
+        predict_second_order(&p1[i..=i], &p2[i..=i], &p3[i..=i], &mut second);
+        first_error += (theta[i] - (2.0 * p1[i] - p2[i])).powi(2);
+        second_error += (theta[i] - second[0]).powi(2);
     }
-    second < first
+    second_error < first_error
 }
 
 /// The smallest root in (0, 1] of `a·u² + b·u + c` (with `c > 0`).
@@ -411,5 +425,36 @@ impl<'a> Search<'a> {
             }
         }
         f1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Joints `k` samples along a smooth cubic, plus `noise` alternating in sign.
+    fn sample(k: usize, noise: f64) -> Vec<f64> {
+        let t = k as f64 * 0.1;
+        let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+        vec![0.3 * t * t + 0.05 * t * t * t + sign * noise, 0.2 * t]
+    }
+
+    #[test]
+    fn the_second_order_prediction_is_taken_only_where_it_predicted_better() {
+        let at = |noise: f64| {
+            let [s0, s1, s2, s3] = [3, 2, 1, 0].map(|k| sample(k, noise));
+            second_order_predicted_better(&s0, &[&s1, &s2, &s3])
+        };
+        // On a smooth path it leaves less of the curvature.
+        assert!(at(0.0));
+        // Scatter of the size of the curvature term is amplified more by it.
+        assert!(!at(0.01));
+        // Without three samples before, the first order.
+        let [s0, s1, s2] = [2, 1, 0].map(|k| sample(k, 0.0));
+        assert!(!second_order_predicted_better(&s0, &[&s1, &s2]));
+        // A quadratic's second difference, added at its share.
+        let mut out = [0.0];
+        predict_second_order(&[4.0], &[1.0], &[0.0], &mut out);
+        assert_eq!(out[0], 2.0 * 4.0 - 1.0 + SECOND_ORDER_SHARE * 2.0);
     }
 }

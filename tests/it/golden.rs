@@ -32,12 +32,12 @@
 //! iteration instead of two. No hash moved.
 //!
 //! Issue 19 then let the solvers whose steps lie in the task directions (DLS, and BAS
-//! with `task` directions) start from the second-order prediction `3θ_k − 3θ_{k−1} +
-//! θ_{k−2}` wherever it would have predicted the sample before better than the
-//! first-order one: their six entries moved (DLS to 303, 303, 601 and 476 evaluations
-//! from 435, 427, 601 and 563; `task` BAS to 3,771 and 3,307 from 7,387 and 7,403), with
-//! no more flagged samples. The paper's joint-space draws and the population methods
-//! keep the first-order prediction and their hashes.
+//! with `task` directions) start from a second-order prediction (three quarters of the
+//! second difference added to the first-order one) wherever it would have predicted the
+//! sample before better: their six entries moved (DLS to 303, 314, 601 and 482
+//! evaluations from 435, 427, 601 and 563; `task` BAS to 5,595 and 4,875 from 7,387 and
+//! 7,403), with no more flagged samples. The paper's joint-space draws and the
+//! population methods keep the first-order prediction and their hashes.
 //!
 //! A change that alters any hash changes what the planner computes and must say so.
 
@@ -65,15 +65,15 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"bas","directions":"task","seed":7}"#,
-        0x6dda27052da3cebc,
-        3771,
+        0x9dceda380dccaa3b,
+        5595,
         0,
     ),
     (
         "paper-case2-iiwa7.json",
         r#"{"algorithm":"bas","directions":"task","seed":7}"#,
-        0xc0f4020cb48fa2ee,
-        3307,
+        0xc4da46346b304813,
+        4875,
         0,
     ),
     (
@@ -93,7 +93,7 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "paper-case1-five-link.json",
         r#"{"algorithm":"dls","seed":7}"#,
-        0x969d9913d6aca390,
+        0x7153b8c43888a6c6,
         303,
         0,
     ),
@@ -142,8 +142,8 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "paper-case2-iiwa7.json",
         r#"{"algorithm":"dls","seed":7}"#,
-        0xad06461115f1a23f,
-        303,
+        0x92080cf8447eec95,
+        314,
         0,
     ),
     (
@@ -191,7 +191,7 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "urdf-scara-lift.json",
         r#"{"algorithm":"dls","seed":7}"#,
-        0xcb2f461b430313c7,
+        0x583d32eca1395d7f,
         601,
         0,
     ),
@@ -240,8 +240,8 @@ const GOLDEN: &[(&str, &str, u64, u64, u64)] = &[
     (
         "ws",
         r#"{"algorithm":"dls","seed":7}"#,
-        0x6c80cac9693d02b0,
-        476,
+        0xaccbfb582460a80d,
+        482,
         38,
     ),
 ];
