@@ -53,9 +53,10 @@ pub struct BasRequest {
     /// Where the random directions are drawn: `task` (the default: uniform in the task
     /// space, mapped through the damped pseudo-inverse of the task Jacobian) or `joint`
     /// (uniform in joint space, as the paper's Algorithm 1 draws them, and what
-    /// `compare` runs unless told otherwise). `task` needs 2.6 times fewer evaluations
-    /// on the paper's KUKA circle at the same accuracy, and gives other numbers for a
-    /// seed.
+    /// `compare` runs unless told otherwise). `task` needs 4 times fewer evaluations
+    /// on the paper's KUKA circle at the same accuracy (its samples, free of scatter in
+    /// the null space, also take a second-order prediction as their start), and gives
+    /// other numbers for a seed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub directions: Option<Directions>,
 }
