@@ -286,8 +286,8 @@ impl<'a> Search<'a> {
         };
         if let (false, Some(prev)) = (self.smooth, prediction) {
             // The paper's law: the prediction only where it is closer to the target. A
-            // solver whose samples move in the task directions only, without a drift in
-            // the null space, has samples smooth enough for the second-order one.
+            // solver whose steps lie in the task directions only, without scatter in the
+            // null space, has samples smooth enough for the damped second-order one.
             if self.solver.moves_in_task_directions_only()
                 && second_order_predicted_better(theta, earlier)
             {
