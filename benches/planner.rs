@@ -283,10 +283,11 @@ fn references_report() {
             karm_default.circle(&targets, &start, settle)
         })
         .position;
-        // Each DLS twice in a row: a tenth of a millisecond is short enough that the
-        // first run after the other references mostly refills the caches with its code
-        // and data (basplan's plan loop has more of both than the minimal loop), so the
-        // first is the cold figure and the second the warm one.
+        // Each DLS twice in a row: a tenth of a millisecond is short enough that what
+        // the other references leave behind shows in the first run (mostly glibc
+        // consolidating the small blocks `k` freed, at basplan's first allocation over
+        // about 1 kB; the minimal loop allocates only two small vectors), so the first
+        // is the cold figure and the second the warm one.
         let minimal_dls =
             || reference::minimal_dls(&minimal, &targets, &start, (0.01, 20, tolerance), settle);
         for times in [&mut td_cold, &mut td] {

@@ -44,10 +44,15 @@ const REDUNDANCY_HALVINGS: u32 = 3;
 /// and the quadratic's own error must not leave the point outside the band.
 const BACK_MARGIN: f64 = 0.02;
 
-/// The constant-velocity prediction `2θ_k − θ_{k−1}`, into `out`.
+/// One joint's constant-velocity prediction `2θ_k − θ_{k−1}`.
+fn first_order(theta: f64, previous: f64) -> f64 {
+    2.0 * theta - previous
+}
+
+/// The constant-velocity prediction of every joint, into `out`.
 fn predict(theta: &[f64], previous: &[f64], out: &mut [f64]) {
     for ((o, &t), &p) in out.iter_mut().zip(theta).zip(previous) {
-        *o = 2.0 * t - p;
+        *o = first_order(t, p);
     }
 }
 
@@ -62,28 +67,31 @@ fn predict(theta: &[f64], previous: &[f64], out: &mut [f64]) {
 /// needs about one iteration a sample (314 evaluations; 303 at `c = 1`, 427 without).
 const SECOND_ORDER_SHARE: f64 = 0.75;
 
-/// The prediction `2θ_k − θ_{k−1} + c·(θ_k − 2θ_{k−1} + θ_{k−2})` with
-/// `c` = [`SECOND_ORDER_SHARE`], into `out`.
+/// One joint's prediction `2θ_k − θ_{k−1} + c·(θ_k − 2θ_{k−1} + θ_{k−2})` with
+/// `c` = [`SECOND_ORDER_SHARE`].
+fn second_order(theta: f64, previous: f64, before: f64) -> f64 {
+    first_order(theta, previous) + SECOND_ORDER_SHARE * (theta - 2.0 * previous + before)
+}
+
+/// The second-order prediction of every joint, into `out`.
 fn predict_second_order(theta: &[f64], previous: &[f64], before: &[f64], out: &mut [f64]) {
     for (((o, &t), &p), &b) in out.iter_mut().zip(theta).zip(previous).zip(before) {
-        *o = 2.0 * t - p + SECOND_ORDER_SHARE * (t - 2.0 * p + b);
+        *o = second_order(t, p, b);
     }
 }
 
-/// Whether [`predict_second_order`] would have put sample `k` (`theta`) nearer, in joint
-/// space, than the first-order prediction, from `earlier` (samples `k − 1`, `k − 2`,
+/// Whether the second-order prediction would have put sample `k` (`theta`) nearer, in
+/// joint space, than the first-order one, from `earlier` (samples `k − 1`, `k − 2`,
 /// `k − 3`). It leaves less of the path's curvature, but amplifies the samples' own
 /// scatter more: the last sample tells which of the two dominates, at no evaluation.
 fn second_order_predicted_better(theta: &[f64], earlier: &[&[f64]]) -> bool {
     let &[p1, p2, p3] = earlier else {
         return false;
     };
-    let mut second = [0.0; 1];
     let (mut first_error, mut second_error) = (0.0, 0.0);
     for i in 0..theta.len() {
-        predict_second_order(&p1[i..=i], &p2[i..=i], &p3[i..=i], &mut second);
-        first_error += (theta[i] - (2.0 * p1[i] - p2[i])).powi(2);
-        second_error += (theta[i] - second[0]).powi(2);
+        first_error += (theta[i] - first_order(p1[i], p2[i])).powi(2);
+        second_error += (theta[i] - second_order(p1[i], p2[i], p3[i])).powi(2);
     }
     second_error < first_error
 }
@@ -453,8 +461,9 @@ mod tests {
         let [s0, s1, s2] = [2, 1, 0].map(|k| sample(k, 0.0));
         assert!(!second_order_predicted_better(&s0, &[&s1, &s2]));
         // A quadratic's second difference, added at its share.
-        let mut out = [0.0];
-        predict_second_order(&[4.0], &[1.0], &[0.0], &mut out);
-        assert_eq!(out[0], 2.0 * 4.0 - 1.0 + SECOND_ORDER_SHARE * 2.0);
+        assert_eq!(
+            second_order(4.0, 1.0, 0.0),
+            2.0 * 4.0 - 1.0 + SECOND_ORDER_SHARE * 2.0
+        );
     }
 }
