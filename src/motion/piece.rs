@@ -72,8 +72,9 @@ fn profile_peaks(traj: &Trajectory<0>, dof: usize) -> Vec<(f64, f64)> {
 /// The shape of a piece.
 #[derive(Debug)]
 enum Shape {
-    /// One quintic per joint.
-    Smooth(Vec<Quintic>),
+    /// One quintic per joint, and its largest |acceleration| and |jerk| (found when it
+    /// was checked against the limits).
+    Smooth(Vec<Quintic>, Vec<(f64, f64)>),
     /// Ruckig's profile.
     Profile(Trajectory<0>),
     /// No profile could be found: the start state, held (a defect).
@@ -117,7 +118,7 @@ impl Piece {
 
     /// Whether the piece is the smooth quintic (not a Ruckig profile).
     pub fn is_smooth(&self) -> bool {
-        matches!(self.shape, Shape::Smooth(_))
+        matches!(self.shape, Shape::Smooth(..))
     }
 
     /// How long the piece runs (s).
@@ -130,10 +131,7 @@ impl Piece {
     pub fn peaks(&self) -> Vec<(f64, f64)> {
         match &self.shape {
             Shape::Profile(t) => profile_peaks(t, self.q.len()),
-            Shape::Smooth(q) => q
-                .iter()
-                .map(|q| (q.peak(2, self.settle), q.peak(3, self.settle)))
-                .collect(),
+            Shape::Smooth(_, peaks) => peaks.clone(),
             Shape::Hold(h) => h.a.iter().map(|a| (a.abs(), 0.0)).collect(),
         }
     }
@@ -147,7 +145,7 @@ impl Piece {
     pub fn at(&mut self, t: f64, out: &mut State) {
         let t = t.clamp(0.0, self.settle);
         match &self.shape {
-            Shape::Smooth(quintics) => {
+            Shape::Smooth(quintics, _) => {
                 for (i, q) in quintics.iter().enumerate() {
                     (out.q[i], out.v[i], out.a[i]) = q.at(t);
                 }
@@ -168,6 +166,33 @@ impl Piece {
                 }
             }
             Shape::Hold(h) => out.clone_from(h),
+        }
+    }
+
+    /// The positions alone at `t` seconds into the piece (clamped likewise), the same
+    /// bits as [`Piece::at`]'s: all that sampling the path deviation needs of a point.
+    pub fn positions_at(&mut self, t: f64, q: &mut [f64]) {
+        let t = t.clamp(0.0, self.settle);
+        match &self.shape {
+            Shape::Smooth(quintics, _) => {
+                for (q, quintic) in q.iter_mut().zip(quintics) {
+                    *q = quintic.position(t);
+                }
+            }
+            Shape::Profile(traj) => {
+                traj.at_time(
+                    t,
+                    &mut Some(&mut self.q),
+                    &mut None,
+                    &mut None,
+                    &mut None,
+                    &mut None,
+                );
+                for (i, q) in q.iter_mut().enumerate() {
+                    *q = self.q[i];
+                }
+            }
+            Shape::Hold(h) => q.copy_from_slice(&h.q),
         }
     }
 }
@@ -340,7 +365,7 @@ impl Pieces {
             aim.a[i] = a;
         }
         if let Some(smooth) = smooth(spec, from, &aim, &max_velocity, ts, 1.0) {
-            return Piece::new(self.dof, Shape::Smooth(smooth), ts);
+            return Piece::new(self.dof, smooth, ts);
         }
         self.prepare(spec, from, &max_velocity);
         if let Some(t) = self.toward(&aim, ts) {
@@ -396,11 +421,11 @@ impl Pieces {
                 }
             }
             if let Some(q) = quintic_stop(long, STOP_SHARE) {
-                return Piece::new(self.dof, Shape::Smooth(q), spec.stop).settling(long);
+                return Piece::new(self.dof, q, spec.stop).settling(long);
             }
         }
         if let Some(q) = quintic_stop(spec.stop, 1.0) {
-            return Piece::new(self.dof, Shape::Smooth(q), spec.stop);
+            return Piece::new(self.dof, q, spec.stop);
         }
         self.prepare(spec, from, &max_velocity);
         match self.rest_profile(spec.stop) {
@@ -415,7 +440,7 @@ impl Pieces {
 
 /// The quintic of every joint from `from` to `aim` in `ts`, if each keeps its position
 /// range, `max_velocity`, and `share` of its acceleration and jerk limits (less the
-/// margin) over the whole piece.
+/// margin) over the whole piece: the [`Shape::Smooth`] of them and their peaks.
 fn smooth(
     spec: &MotionSpec,
     from: &State,
@@ -423,22 +448,22 @@ fn smooth(
     max_velocity: &[f64],
     ts: f64,
     share: f64,
-) -> Option<Vec<Quintic>> {
-    (0..from.q.len())
+) -> Option<Shape> {
+    let joints: Option<Vec<(Quintic, (f64, f64))>> = (0..from.q.len())
         .map(|i| {
             let q = Quintic::hermite(
                 (from.q[i], from.v[i], from.a[i]),
                 (aim.q[i], aim.v[i], aim.a[i]),
                 ts,
             );
-            // Cheapest first: jerk is a quadratic, acceleration a cubic. A piece may keep
-            // the acceleration it starts with (the previous piece kept the limit to reach
-            // it), so a stop from a joint at its limit is not refused for starting there.
-            let acceleration = q.peak(2, ts);
+            // Jerk is a quadratic and acceleration a cubic, so their peaks are cheap (and
+            // kept for the piece's figures). A piece may keep the acceleration it starts
+            // with (the previous piece kept the limit to reach it), so a stop from a joint
+            // at its limit is not refused for starting there.
+            let (acceleration, jerk) = (q.peak(2, ts), q.peak(3, ts));
             let a_allowed = (spec.acceleration[i] * share * (1.0 - MARGIN))
                 .max(from.a[i].abs().min(spec.acceleration[i] * (1.0 - MARGIN)));
-            let moves =
-                q.peak(3, ts) <= spec.jerk[i] * share * (1.0 - MARGIN) && acceleration <= a_allowed;
+            let moves = jerk <= spec.jerk[i] * share * (1.0 - MARGIN) && acceleration <= a_allowed;
             if !moves {
                 return None;
             }
@@ -462,7 +487,9 @@ fn smooth(
                 let (lo, hi) = q.range(0, ts);
                 lo >= range.min && hi <= range.max
             };
-            fits.then_some(q)
+            fits.then_some((q, (acceleration, jerk)))
         })
-        .collect()
+        .collect();
+    let (quintics, peaks) = joints?.into_iter().unzip();
+    Some(Shape::Smooth(quintics, peaks))
 }

@@ -35,10 +35,16 @@ impl Quintic {
         }
     }
 
+    /// Position at `t`: the `q` of [`Quintic::at`], by the same operations.
+    pub(crate) fn position(&self, t: f64) -> f64 {
+        let c = &self.c;
+        c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))))
+    }
+
     /// Position, velocity and acceleration at `t`.
     pub(crate) fn at(&self, t: f64) -> (f64, f64, f64) {
         let c = &self.c;
-        let q = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
+        let q = self.position(t);
         let v = c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5])));
         let a = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
         (q, v, a)

@@ -11,6 +11,7 @@
 use crate::motion::{MotionSpec, Piece, State};
 use crate::task::Task;
 use crate::trajectory::MotionFigures;
+use nalgebra::Vector3;
 
 /// The sampling of the path deviation (s): what a 1 kHz gateway sees.
 pub(crate) const DEVIATION_STEP: f64 = 1e-3;
@@ -23,7 +24,8 @@ pub(crate) struct Figures<'a> {
     spec: &'a MotionSpec,
     step: f64,
     next: u64,
-    state: State,
+    /// The joints at the next two points.
+    q: [Vec<f64>; 2],
     pub figures: MotionFigures,
 }
 
@@ -34,7 +36,7 @@ impl<'a> Figures<'a> {
             spec,
             step: DEVIATION_STEP.max(spec.sample_interval / DEVIATION_POINTS),
             next: 0,
-            state: State::rest(&vec![0.0; spec.dof()]),
+            q: std::array::from_fn(|_| vec![0.0; spec.dof()]),
             figures: MotionFigures::default(),
         }
     }
@@ -48,20 +50,36 @@ impl<'a> Figures<'a> {
         }
         let chain = self.task.robot.chain();
         let end = t0 + piece.span();
-        loop {
-            let t = self.next as f64 * self.step;
-            if t >= end {
-                break;
+        while self.time(0) < end {
+            // Two points at a time, one in each lane of the same forward kinematics (the
+            // same bits as one at a time); past the piece's end, the second lane keeps
+            // the joints of an earlier point and is not read.
+            let count = if self.time(1) < end { 2 } else { 1 };
+            for l in 0..count {
+                piece.positions_at(self.time(l as u64) - t0, &mut self.q[l]);
             }
-            piece.at(t - t0, &mut self.state);
-            let deviation = (chain.position(&self.state.q) - self.task.target_at(t)).norm();
-            let f = &mut self.figures;
-            f.path_deviation = f.path_deviation.max(deviation);
-            if t >= self.task.steady_state_from && t <= self.spec.end() {
-                f.steady_path_deviation = f.steady_path_deviation.max(deviation);
+            let [a, b] = &self.q;
+            for p in &chain.position_pair(a, b)[..count] {
+                self.record(*p);
             }
-            self.next += 1;
         }
+    }
+
+    /// The time of the point `ahead` points after the next one.
+    fn time(&self, ahead: u64) -> f64 {
+        (self.next + ahead) as f64 * self.step
+    }
+
+    /// Takes in the tip's position `p` at the next point.
+    fn record(&mut self, p: Vector3<f64>) {
+        let t = self.time(0);
+        let deviation = (p - self.task.target_at(t)).norm();
+        let f = &mut self.figures;
+        f.path_deviation = f.path_deviation.max(deviation);
+        if t >= self.task.steady_state_from && t <= self.spec.end() {
+            f.steady_path_deviation = f.steady_path_deviation.max(deviation);
+        }
+        self.next += 1;
     }
 
     /// The motion at rest at `state` after its last piece.
