@@ -76,9 +76,36 @@ enum Shape {
     /// was checked against the limits).
     Smooth(Vec<Quintic>, Vec<(f64, f64)>),
     /// Ruckig's profile.
-    Profile(Trajectory<0>),
+    Profile(Profile),
     /// No profile could be found: the start state, held (a defect).
     Hold(State),
+}
+
+/// Ruckig's profile, and the buffers it is read into (only this shape needs them).
+#[derive(Debug)]
+struct Profile {
+    trajectory: Trajectory<0>,
+    q: DataArrayOrVec<f64, 0>,
+    v: DataArrayOrVec<f64, 0>,
+    a: DataArrayOrVec<f64, 0>,
+}
+
+impl Profile {
+    /// The state at `t` into `q`, and into `v` and `a` when `full`.
+    fn read(&mut self, t: f64, full: bool) {
+        let Profile {
+            trajectory,
+            q,
+            v,
+            a,
+        } = self;
+        let (mut v, mut a) = if full {
+            (Some(v), Some(a))
+        } else {
+            (None, None)
+        };
+        trajectory.at_time(t, &mut Some(q), &mut v, &mut a, &mut None, &mut None);
+    }
 }
 
 /// A piece, evaluated over `[0, span]`; its shape moves over `[0, settle]` and holds its
@@ -88,25 +115,26 @@ pub struct Piece {
     shape: Shape,
     span: f64,
     settle: f64,
-    q: DataArrayOrVec<f64, 0>,
-    v: DataArrayOrVec<f64, 0>,
-    a: DataArrayOrVec<f64, 0>,
 }
 
 impl Piece {
-    fn new(dof: usize, shape: Shape, span: f64) -> Self {
+    fn new(shape: Shape, span: f64) -> Self {
         Self {
             shape,
             span,
             settle: span,
-            q: DataArrayOrVec::new(Some(dof), 0.0),
-            v: DataArrayOrVec::new(Some(dof), 0.0),
-            a: DataArrayOrVec::new(Some(dof), 0.0),
         }
     }
 
     fn profile(dof: usize, trajectory: Trajectory<0>, span: f64) -> Self {
-        Self::new(dof, Shape::Profile(trajectory), span)
+        let buffer = || DataArrayOrVec::new(Some(dof), 0.0);
+        let profile = Profile {
+            trajectory,
+            q: buffer(),
+            v: buffer(),
+            a: buffer(),
+        };
+        Self::new(Shape::Profile(profile), span)
     }
 
     /// The piece with its shape's motion over after `settle` seconds, at rest until
@@ -130,7 +158,7 @@ impl Piece {
     /// (its phases are of constant jerk, so acceleration peaks at phase boundaries).
     pub fn peaks(&self) -> Vec<(f64, f64)> {
         match &self.shape {
-            Shape::Profile(t) => profile_peaks(t, self.q.len()),
+            Shape::Profile(p) => profile_peaks(&p.trajectory, p.q.len()),
             Shape::Smooth(_, peaks) => peaks.clone(),
             Shape::Hold(h) => h.a.iter().map(|a| (a.abs(), 0.0)).collect(),
         }
@@ -144,25 +172,18 @@ impl Piece {
     /// The state at `t` seconds into the piece (clamped into `[0, span]`).
     pub fn at(&mut self, t: f64, out: &mut State) {
         let t = t.clamp(0.0, self.settle);
-        match &self.shape {
+        match &mut self.shape {
             Shape::Smooth(quintics, _) => {
                 for (i, q) in quintics.iter().enumerate() {
                     (out.q[i], out.v[i], out.a[i]) = q.at(t);
                 }
             }
-            Shape::Profile(traj) => {
-                traj.at_time(
-                    t,
-                    &mut Some(&mut self.q),
-                    &mut Some(&mut self.v),
-                    &mut Some(&mut self.a),
-                    &mut None,
-                    &mut None,
-                );
+            Shape::Profile(p) => {
+                p.read(t, true);
                 for i in 0..out.q.len() {
-                    out.q[i] = self.q[i];
-                    out.v[i] = self.v[i];
-                    out.a[i] = self.a[i];
+                    out.q[i] = p.q[i];
+                    out.v[i] = p.v[i];
+                    out.a[i] = p.a[i];
                 }
             }
             Shape::Hold(h) => out.clone_from(h),
@@ -173,23 +194,16 @@ impl Piece {
     /// bits as [`Piece::at`]'s: all that sampling the path deviation needs of a point.
     pub fn positions_at(&mut self, t: f64, q: &mut [f64]) {
         let t = t.clamp(0.0, self.settle);
-        match &self.shape {
+        match &mut self.shape {
             Shape::Smooth(quintics, _) => {
-                for (q, quintic) in q.iter_mut().zip(quintics) {
+                for (q, quintic) in q.iter_mut().zip(quintics.iter()) {
                     *q = quintic.position(t);
                 }
             }
-            Shape::Profile(traj) => {
-                traj.at_time(
-                    t,
-                    &mut Some(&mut self.q),
-                    &mut None,
-                    &mut None,
-                    &mut None,
-                    &mut None,
-                );
+            Shape::Profile(p) => {
+                p.read(t, false);
                 for (i, q) in q.iter_mut().enumerate() {
-                    *q = self.q[i];
+                    *q = p.q[i];
                 }
             }
             Shape::Hold(h) => q.copy_from_slice(&h.q),
@@ -365,7 +379,7 @@ impl Pieces {
             aim.a[i] = a;
         }
         if let Some(smooth) = smooth(spec, from, &aim, &max_velocity, ts, 1.0) {
-            return Piece::new(self.dof, smooth, ts);
+            return Piece::new(smooth, ts);
         }
         self.prepare(spec, from, &max_velocity);
         if let Some(t) = self.toward(&aim, ts) {
@@ -381,7 +395,7 @@ impl Pieces {
         }
         match self.rest_profile(f64::INFINITY) {
             Some(t) => Piece::profile(self.dof, t, ts),
-            None => Piece::new(self.dof, Shape::Hold(from.clone()), ts),
+            None => Piece::new(Shape::Hold(from.clone()), ts),
         }
     }
 
@@ -421,11 +435,11 @@ impl Pieces {
                 }
             }
             if let Some(q) = quintic_stop(long, STOP_SHARE) {
-                return Piece::new(self.dof, q, spec.stop).settling(long);
+                return Piece::new(q, spec.stop).settling(long);
             }
         }
         if let Some(q) = quintic_stop(spec.stop, 1.0) {
-            return Piece::new(self.dof, q, spec.stop);
+            return Piece::new(q, spec.stop);
         }
         self.prepare(spec, from, &max_velocity);
         match self.rest_profile(spec.stop) {
@@ -433,7 +447,7 @@ impl Pieces {
                 let settle = t.get_duration();
                 Piece::profile(self.dof, t, spec.stop).settling(settle)
             }
-            None => Piece::new(self.dof, Shape::Hold(from.clone()), spec.stop),
+            None => Piece::new(Shape::Hold(from.clone()), spec.stop),
         }
     }
 }
@@ -449,47 +463,46 @@ fn smooth(
     ts: f64,
     share: f64,
 ) -> Option<Shape> {
-    let joints: Option<Vec<(Quintic, (f64, f64))>> = (0..from.q.len())
-        .map(|i| {
-            let q = Quintic::hermite(
-                (from.q[i], from.v[i], from.a[i]),
-                (aim.q[i], aim.v[i], aim.a[i]),
-                ts,
-            );
-            // Jerk is a quadratic and acceleration a cubic, so their peaks are cheap (and
-            // kept for the piece's figures). A piece may keep the acceleration it starts
-            // with (the previous piece kept the limit to reach it), so a stop from a joint
-            // at its limit is not refused for starting there.
-            let (acceleration, jerk) = (q.peak(2, ts), q.peak(3, ts));
-            let a_allowed = (spec.acceleration[i] * share * (1.0 - MARGIN))
-                .max(from.a[i].abs().min(spec.acceleration[i] * (1.0 - MARGIN)));
-            let moves = jerk <= spec.jerk[i] * share * (1.0 - MARGIN) && acceleration <= a_allowed;
-            if !moves {
-                return None;
-            }
-            // With |a| ≤ A the speed stays within (|v₀| + |v₁| + A·Ts)/2; only close to
-            // the limit is the exact peak needed.
-            let bound = 0.5 * (from.v[i].abs() + aim.v[i].abs() + acceleration * ts);
-            let speed = if bound <= max_velocity[i] {
-                bound
-            } else {
-                q.peak(1, ts)
-            };
-            if speed > max_velocity[i] {
-                return None;
-            }
-            // The positions stay within `speed · ts` of both ends; only near a position
-            // limit are the exact extremes needed.
-            let range = spec.positions[i];
-            let (near, far) = (from.q[i].min(aim.q[i]), from.q[i].max(aim.q[i]));
-            let inside = near - speed * ts >= range.min && far + speed * ts <= range.max;
-            let fits = inside || {
-                let (lo, hi) = q.range(0, ts);
-                lo >= range.min && hi <= range.max
-            };
-            fits.then_some((q, (acceleration, jerk)))
-        })
-        .collect();
-    let (quintics, peaks) = joints?.into_iter().unzip();
+    let dof = from.q.len();
+    let (mut quintics, mut peaks) = (Vec::with_capacity(dof), Vec::with_capacity(dof));
+    for (i, &v_max) in max_velocity.iter().enumerate() {
+        let q = Quintic::hermite(
+            (from.q[i], from.v[i], from.a[i]),
+            (aim.q[i], aim.v[i], aim.a[i]),
+            ts,
+        );
+        // Jerk is a quadratic and acceleration a cubic, so their peaks are cheap (and
+        // kept for the piece's figures). A piece may keep the acceleration it starts
+        // with (the previous piece kept the limit to reach it), so a stop from a joint
+        // at its limit is not refused for starting there.
+        let (acceleration, jerk) = (q.peak(2, ts), q.peak(3, ts));
+        let a_allowed = (spec.acceleration[i] * share * (1.0 - MARGIN))
+            .max(from.a[i].abs().min(spec.acceleration[i] * (1.0 - MARGIN)));
+        let moves = jerk <= spec.jerk[i] * share * (1.0 - MARGIN) && acceleration <= a_allowed;
+        if !moves {
+            return None;
+        }
+        // With |a| ≤ A the speed stays within (|v₀| + |v₁| + A·Ts)/2; only close to
+        // the limit is the exact peak needed.
+        let bound = 0.5 * (from.v[i].abs() + aim.v[i].abs() + acceleration * ts);
+        let speed = if bound <= v_max { bound } else { q.peak(1, ts) };
+        if speed > v_max {
+            return None;
+        }
+        // The positions stay within `speed · ts` of both ends; only near a position
+        // limit are the exact extremes needed.
+        let range = spec.positions[i];
+        let (near, far) = (from.q[i].min(aim.q[i]), from.q[i].max(aim.q[i]));
+        let inside = near - speed * ts >= range.min && far + speed * ts <= range.max;
+        let fits = inside || {
+            let (lo, hi) = q.range(0, ts);
+            lo >= range.min && hi <= range.max
+        };
+        if !fits {
+            return None;
+        }
+        quintics.push(q);
+        peaks.push((acceleration, jerk));
+    }
     Some(Shape::Smooth(quintics, peaks))
 }
