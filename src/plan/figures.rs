@@ -11,7 +11,6 @@
 use crate::motion::{MotionSpec, Piece, State};
 use crate::task::Task;
 use crate::trajectory::MotionFigures;
-use nalgebra::Vector3;
 
 /// The sampling of the path deviation (s): what a 1 kHz gateway sees.
 pub(crate) const DEVIATION_STEP: f64 = 1e-3;
@@ -52,15 +51,18 @@ impl<'a> Figures<'a> {
         let end = t0 + piece.span();
         while self.time(0) < end {
             // Two points at a time, one in each lane of the same forward kinematics (the
-            // same bits as one at a time); past the piece's end, the second lane keeps
-            // the joints of an earlier point and is not read.
-            let count = if self.time(1) < end { 2 } else { 1 };
-            for l in 0..count {
-                piece.positions_at(self.time(l as u64) - t0, &mut self.q[l]);
+            // same bits as one at a time) and of the targets' sines; past the piece's
+            // end, the second lane keeps the joints of an earlier point and is not read.
+            let times = [self.time(0), self.time(1)];
+            let count = if times[1] < end { 2 } else { 1 };
+            for (q, t) in self.q.iter_mut().zip(times).take(count) {
+                piece.positions_at(t - t0, q);
             }
             let [a, b] = &self.q;
-            for p in &chain.position_pair(a, b)[..count] {
-                self.record(*p);
+            let tips = chain.position_pair(a, b);
+            let targets = self.task.targets_at(times);
+            for ((t, tip), target) in times.into_iter().zip(tips).zip(targets).take(count) {
+                self.record(t, (tip - target).norm());
             }
         }
     }
@@ -70,10 +72,8 @@ impl<'a> Figures<'a> {
         (self.next + ahead) as f64 * self.step
     }
 
-    /// Takes in the tip's position `p` at the next point.
-    fn record(&mut self, p: Vector3<f64>) {
-        let t = self.time(0);
-        let deviation = (p - self.task.target_at(t)).norm();
+    /// Takes in the tip's distance from the target at the next point, time `t`.
+    fn record(&mut self, t: f64, deviation: f64) {
         let f = &mut self.figures;
         f.path_deviation = f.path_deviation.max(deviation);
         if t >= self.task.steady_state_from && t <= self.spec.end() {

@@ -136,6 +136,12 @@ impl Task {
             .at_progress(self.law.progress(t), self.sample_interval)
     }
 
+    /// [`Task::target_at`] at two times, as [`super::Path::at_progress_pair`] gives them.
+    pub fn targets_at(&self, t: [f64; 2]) -> [Vector3<f64>; 2] {
+        let progress = t.map(|t| self.law.progress(t.clamp(0.0, self.duration())));
+        self.path.at_progress_pair(progress, self.sample_interval)
+    }
+
     /// What the executable motion of this task is held to.
     pub fn motion_spec(&self) -> MotionSpec {
         let d = &self.dynamics;

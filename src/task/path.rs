@@ -4,9 +4,11 @@
 
 use super::request::{CircleRequest, LineRequest, PathRequest, PolylineRequest, SamplesRequest};
 use super::timing::MAX_DURATION_S;
+use crate::kinematics::sin_cos_x2;
 use crate::validation::{Documented, Problems, Range};
 use nalgebra::Vector3;
 use std::f64::consts::TAU;
+use wide::f64x2;
 
 /// Largest coordinate accepted anywhere in a path or workspace (m).
 pub const MAX_COORDINATE_M: f64 = 1_000.0;
@@ -103,6 +105,27 @@ impl Path {
         match self {
             Path::Samples(points) => lerp(points, Between::sampled(points.len(), tau, ts)),
             _ => self.at(0, tau),
+        }
+    }
+
+    /// [`Path::at_progress`] at two path times: for the many points between samples
+    /// at which the plan measures its path deviation. A circle takes both sines and
+    /// cosines from one SIMD kernel (within a couple of ulp of the standard library's,
+    /// which the samples' own targets keep).
+    pub fn at_progress_pair(&self, tau: [f64; 2], ts: f64) -> [Vector3<f64>; 2] {
+        match self {
+            Path::Circle {
+                center,
+                radius,
+                a,
+                b,
+                period,
+            } => {
+                let (s, c) = sin_cos_x2(f64x2::new(tau.map(|t| TAU * t / period)));
+                let (s, c) = (s.to_array(), c.to_array());
+                [0, 1].map(|l| center + a * (radius * c[l]) + b * (radius * s[l]))
+            }
+            _ => tau.map(|t| self.at_progress(t, ts)),
         }
     }
 
@@ -302,6 +325,35 @@ mod tests {
         assert!((c.at(0, 0.0) - Vector3::new(4.7, 1.0, 0.0)).norm() < 1e-15);
         assert!((c.at(0, 7.5) - Vector3::new(4.0, 1.7, 0.0)).norm() < 1e-12);
         assert!((c.at(0, 30.0) - c.at(0, 0.0)).norm() < 1e-12);
+    }
+
+    /// A pair of path times gives the targets one at a time does: a circle's within a
+    /// few ulp (its sines come from another kernel), any other path's to the bit.
+    #[test]
+    fn a_pair_of_targets_is_two_targets() {
+        let circle = Path::Circle {
+            center: Vector3::new(0.3, 0.3, 1.0),
+            radius: 0.1,
+            a: Vector3::x(),
+            b: Vector3::new(0.0, 0.6, 0.8),
+            period: 30.0,
+        };
+        let line = Path::Line {
+            from: Vector3::zeros(),
+            to: Vector3::new(0.0, 1.0, 2.0),
+            duration: 4.0,
+        };
+        for k in 0..2000 {
+            let tau = [k as f64 * 0.0173, k as f64 * 0.0173 + 0.00625];
+            let pair = circle.at_progress_pair(tau, 0.2);
+            for (p, t) in pair.into_iter().zip(tau) {
+                assert!((p - circle.at_progress(t, 0.2)).norm() < 1e-15, "{t}");
+            }
+            assert_eq!(
+                line.at_progress_pair(tau, 0.2),
+                tau.map(|t| line.at_progress(t, 0.2))
+            );
+        }
     }
 
     #[test]
