@@ -27,18 +27,7 @@ const TIME: Range = Range::closed(0.0, MAX_DURATION_S);
 #[derive(Debug, Clone, PartialEq)]
 pub enum Path {
     /// `center + r·cos(2πt/period)·a + r·sin(2πt/period)·b`, with `a ⟂ b` unit vectors.
-    Circle {
-        /// Centre `p0` (m).
-        center: Vector3<f64>,
-        /// Radius `D/2` (m).
-        radius: f64,
-        /// First in-plane direction, unit length.
-        a: Vector3<f64>,
-        /// Second in-plane direction, unit length, perpendicular to `a`.
-        b: Vector3<f64>,
-        /// Time of one revolution (s).
-        period: f64,
-    },
+    Circle(Circle),
     /// From `from` at t = 0 to `to` at t = `duration`, at constant speed.
     Line {
         /// Start (m).
@@ -58,6 +47,33 @@ pub enum Path {
     },
     /// One explicit target per sample, sample 0 first.
     Samples(Vec<Vector3<f64>>),
+}
+
+/// A circle of the paper's eq. 14, run at constant speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Circle {
+    /// Centre `p0` (m).
+    pub center: Vector3<f64>,
+    /// Radius `D/2` (m).
+    pub radius: f64,
+    /// First in-plane direction, unit length.
+    pub a: Vector3<f64>,
+    /// Second in-plane direction, unit length, perpendicular to `a`.
+    pub b: Vector3<f64>,
+    /// Time of one revolution (s).
+    pub period: f64,
+}
+
+impl Circle {
+    /// The angle at path time `t` (rad).
+    fn angle(&self, t: f64) -> f64 {
+        TAU * t / self.period
+    }
+
+    /// The point at the angle whose sine and cosine are `(s, c)`.
+    fn point(&self, (s, c): (f64, f64)) -> Vector3<f64> {
+        self.center + self.a * (self.radius * c) + self.b * (self.radius * s)
+    }
 }
 
 /// Where a path time falls among timed points: on one, or a fraction of the way from
@@ -114,16 +130,10 @@ impl Path {
     /// which the samples' own targets keep).
     pub fn at_progress_pair(&self, tau: [f64; 2], ts: f64) -> [Vector3<f64>; 2] {
         match self {
-            Path::Circle {
-                center,
-                radius,
-                a,
-                b,
-                period,
-            } => {
-                let (s, c) = sin_cos_x2(f64x2::new(tau.map(|t| TAU * t / period)));
+            Path::Circle(circle) => {
+                let (s, c) = sin_cos_x2(f64x2::new(tau.map(|t| circle.angle(t))));
                 let (s, c) = (s.to_array(), c.to_array());
-                [0, 1].map(|l| center + a * (radius * c[l]) + b * (radius * s[l]))
+                [0, 1].map(|l| circle.point((s[l], c[l])))
             }
             _ => tau.map(|t| self.at_progress(t, ts)),
         }
@@ -132,16 +142,7 @@ impl Path {
     /// The target of sample `k`, at time `t = k·Ts`.
     pub fn at(&self, k: usize, t: f64) -> Vector3<f64> {
         match self {
-            Path::Circle {
-                center,
-                radius,
-                a,
-                b,
-                period,
-            } => {
-                let (s, c) = (TAU * t / period).sin_cos();
-                center + a * (radius * c) + b * (radius * s)
-            }
+            Path::Circle(circle) => circle.point(circle.angle(t).sin_cos()),
             Path::Line { from, to, duration } => from + (to - from) * (t / duration).min(1.0),
             Path::Polyline { points, times } => lerp(points, Between::timed(times, t)),
             Path::Samples(points) => points[k.min(points.len() - 1)],
@@ -198,13 +199,13 @@ pub(crate) fn validate_path(
                 p.push("/path/b", "must be perpendicular to /path/a");
                 return None;
             }
-            Some(Path::Circle {
+            Some(Path::Circle(Circle {
                 center: vec3(c?),
                 radius: d? / 2.0,
                 a: ua,
                 b: ub,
                 period: period?,
-            })
+            }))
         }
         PathRequest::Line(LineRequest { from, to, .. }) => {
             let f = p.point("/path/from", *from, M);
@@ -315,13 +316,13 @@ mod tests {
 
     #[test]
     fn circle_follows_eq_14() {
-        let c = Path::Circle {
+        let c = Path::Circle(Circle {
             center: Vector3::new(4.0, 1.0, 0.0),
             radius: 0.7,
             a: Vector3::x(),
             b: Vector3::y(),
             period: 30.0,
-        };
+        });
         assert!((c.at(0, 0.0) - Vector3::new(4.7, 1.0, 0.0)).norm() < 1e-15);
         assert!((c.at(0, 7.5) - Vector3::new(4.0, 1.7, 0.0)).norm() < 1e-12);
         assert!((c.at(0, 30.0) - c.at(0, 0.0)).norm() < 1e-12);
@@ -331,13 +332,13 @@ mod tests {
     /// few ulp (its sines come from another kernel), any other path's to the bit.
     #[test]
     fn a_pair_of_targets_is_two_targets() {
-        let circle = Path::Circle {
+        let circle = Path::Circle(Circle {
             center: Vector3::new(0.3, 0.3, 1.0),
             radius: 0.1,
             a: Vector3::x(),
             b: Vector3::new(0.0, 0.6, 0.8),
             period: 30.0,
-        };
+        });
         let line = Path::Line {
             from: Vector3::zeros(),
             to: Vector3::new(0.0, 1.0, 2.0),
