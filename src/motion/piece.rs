@@ -23,6 +23,7 @@ use rsruckig::prelude::{
     ControlInterface, DataArrayOrVec, InputParameter, Ruckig, RuckigResult, Synchronization,
     ThrowErrorHandler, Trajectory,
 };
+use std::borrow::Cow;
 
 /// Relative margin inside every velocity, acceleration and jerk limit for Ruckig.
 pub const MARGIN: f64 = 1e-4;
@@ -156,10 +157,10 @@ impl Piece {
 
     /// Per joint, the largest |acceleration| and |jerk| anywhere on the piece's profile
     /// (its phases are of constant jerk, so acceleration peaks at phase boundaries).
-    pub fn peaks(&self) -> Vec<(f64, f64)> {
+    pub fn peaks(&self) -> Cow<'_, [(f64, f64)]> {
         match &self.shape {
-            Shape::Profile(p) => profile_peaks(&p.trajectory, p.q.len()),
-            Shape::Smooth(_, peaks) => peaks.clone(),
+            Shape::Profile(p) => Cow::Owned(profile_peaks(&p.trajectory, p.q.len())),
+            Shape::Smooth(_, peaks) => Cow::Borrowed(peaks),
             Shape::Hold(h) => h.a.iter().map(|a| (a.abs(), 0.0)).collect(),
         }
     }

@@ -42,7 +42,7 @@ impl<'a> Figures<'a> {
 
     /// Takes in the piece that starts at `t0`.
     pub(crate) fn observe(&mut self, t0: f64, piece: &mut Piece) {
-        for (i, (a, j)) in piece.peaks().into_iter().enumerate() {
+        for (i, &(a, j)) in piece.peaks().iter().enumerate() {
             let f = &mut self.figures;
             f.max_acceleration_ratio = f.max_acceleration_ratio.max(a / self.spec.acceleration[i]);
             f.max_jerk_ratio = f.max_jerk_ratio.max(j / self.spec.jerk[i]);

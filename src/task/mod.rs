@@ -131,15 +131,19 @@ impl Task {
     /// The target at any time `t` (held at the end after T), for measuring the motion
     /// between samples.
     pub fn target_at(&self, t: f64) -> Vector3<f64> {
-        let t = t.clamp(0.0, self.duration());
         self.path
-            .at_progress(self.law.progress(t), self.sample_interval)
+            .at_progress(self.progress_at(t), self.sample_interval)
     }
 
     /// [`Task::target_at`] at two times, as [`super::Path::at_progress_pair`] gives them.
     pub fn targets_at(&self, t: [f64; 2]) -> [Vector3<f64>; 2] {
-        let progress = t.map(|t| self.law.progress(t.clamp(0.0, self.duration())));
-        self.path.at_progress_pair(progress, self.sample_interval)
+        self.path
+            .at_progress_pair(t.map(|t| self.progress_at(t)), self.sample_interval)
+    }
+
+    /// The path time at any time `t`, held at the end after T.
+    fn progress_at(&self, t: f64) -> f64 {
+        self.law.progress(t.clamp(0.0, self.duration()))
     }
 
     /// What the executable motion of this task is held to.
