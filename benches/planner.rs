@@ -13,8 +13,8 @@
 //!   over 31 rounds: the `k` crate's Jacobian IK, a minimal DLS, and forward kinematics
 //!   of a minimal chain of 3×3 rotations and of `k`, with each ratio. basplan's times
 //!   there are its plans' own `solve_ms`: the IK work the references do, without the
-//!   executable-motion stage they do not have. Each DLS runs twice in a row per round,
-//!   the first time cold (after the other references), the second warm;
+//!   executable-motion stage they do not have. Each DLS runs twice in a row per round
+//!   right after one of `k`'s solves, the first time cold, the second warm;
 //! * BAS and DLS holding the flange's orientation on the same circle, against `k` with
 //!   the full pose constrained;
 //! * the same circle for 400 s with each redundancy objective: band, limit margin,
@@ -277,26 +277,53 @@ fn references_report() {
         et.push(r.summary().steady_state.max_error);
         evals_t.push(r.summary().fk_evaluations as f64);
         flagged_t += r.summary().flagged_samples;
-        let solved = timed(&mut tk, || karm.circle(&targets, &start, settle));
-        (ek, kfail) = (solved.position, solved.failed);
-        ek_default = timed(&mut tk_default, || {
-            karm_default.circle(&targets, &start, settle)
-        })
-        .position;
-        // Each DLS twice in a row: a tenth of a millisecond is short enough that what
-        // the other references leave behind shows in the first run (mostly glibc
-        // consolidating the small blocks `k` freed, at basplan's first allocation over
-        // about 1 kB; the minimal loop allocates only two small vectors), so the first
-        // is the cold figure and the second the warm one.
-        let minimal_dls =
-            || reference::minimal_dls(&minimal, &targets, &start, (0.01, 20, tolerance), settle);
-        for times in [&mut td_cold, &mut td] {
-            let r = plan(&dls);
-            times.push(r.summary().solve_ms);
-            ed = r.summary().steady_state.max_error;
+        // Each DLS twice in a row, right after one of `k`'s circles (each after each on
+        // alternate rounds): a tenth of a millisecond is short enough that what `k`
+        // leaves behind shows in the first run (mostly glibc consolidating the small
+        // blocks `k` freed, at the first allocation over about 1 kB: both DLS keep
+        // their joints, so both pay it), so the first is the cold figure and the
+        // second the warm one.
+        let mut basplan_dls = || {
+            for times in [&mut td_cold, &mut td] {
+                let r = plan(&dls);
+                times.push(r.summary().solve_ms);
+                ed = r.summary().steady_state.max_error;
+            }
+        };
+        let mut minimal_dls = || {
+            let dls = || {
+                reference::minimal_dls(&minimal, &targets, &start, (0.01, 20, tolerance), settle)
+            };
+            timed(&mut tm_cold, dls);
+            let minimal_plan = timed(&mut tm, dls);
+            assert_eq!(
+                minimal_plan.joints.len(),
+                n * start.len(),
+                "minimal DLS joints"
+            );
+            em = minimal_plan.worst;
+        };
+        let mut k_full = || {
+            let solved = timed(&mut tk, || karm.circle(&targets, &start, settle));
+            (ek, kfail) = (solved.position, solved.failed);
+        };
+        let mut k_default = || {
+            let solved = timed(&mut tk_default, || {
+                karm_default.circle(&targets, &start, settle)
+            });
+            ek_default = solved.position;
+        };
+        if round % 2 == 0 {
+            k_full();
+            basplan_dls();
+            k_default();
+            minimal_dls();
+        } else {
+            k_default();
+            basplan_dls();
+            k_full();
+            minimal_dls();
         }
-        timed(&mut tm_cold, minimal_dls);
-        em = timed(&mut tm, minimal_dls);
         fb.push(fk_ns_of(fk_calls, |q: &[f64]| chain.position(q)));
         fm.push(fk_ns_of(fk_calls, |q: &[f64]| minimal.position(q)));
         fk.push(fk_ns_of(fk_calls / 10, |q: &[f64]| karm.position(q)));

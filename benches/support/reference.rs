@@ -117,16 +117,27 @@ impl MinimalChain {
     }
 }
 
+/// What [`minimal_dls`] returns: the least a planner answers.
+pub struct MinimalPlan {
+    /// Every sample's joints, one row of `dof` after another.
+    pub joints: Vec<f64>,
+    /// The largest final error over the samples after the first `settle` (m).
+    pub worst: f64,
+}
+
 /// Minimal DLS along `targets` from `start`: per sample at most `iterations` steps
-/// `Δθ = Jᵀ(JJᵀ + μ²I)⁻¹e`, stopping once `‖e‖ ≤ tolerance`. Returns the largest final
-/// error over the samples after the first `settle`.
+/// `Δθ = Jᵀ(JJᵀ + μ²I)⁻¹e`, stopping once `‖e‖ ≤ tolerance`. It keeps every sample's
+/// joints, as a planner must (basplan's solve time includes building its trajectory):
+/// without them it would do less than a plan, and would not be charged for the heap
+/// state the code before it left (see the planner bench's cold DLS).
 pub fn minimal_dls(
     chain: &MinimalChain,
     targets: &[Vector3<f64>],
     start: &[f64],
     (damping, iterations, tolerance): (f64, u32, f64),
     settle: usize,
-) -> f64 {
+) -> MinimalPlan {
+    let mut joints = Vec::with_capacity(targets.len() * start.len());
     let mut q = start.to_vec();
     let mut columns = vec![Vector3::zeros(); chain.dof()];
     let mu2 = damping * damping;
@@ -156,8 +167,9 @@ pub fn minimal_dls(
         if k >= settle {
             worst = worst.max(error);
         }
+        joints.extend_from_slice(&q);
     }
-    worst
+    MinimalPlan { joints, worst }
 }
 
 /// The `k` crate's Jacobian IK on the same URDF, position only or with the flange's
