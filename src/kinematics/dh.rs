@@ -214,7 +214,7 @@ impl DhChain {
     pub fn position_pair(&self, a: &[f64], b: &[f64]) -> [Vector3<f64>; 2] {
         debug_assert!(a.len() == self.links.len() && b.len() == self.links.len());
         let [x, y, z] = self.tip_to_base(|i| {
-            sin_cos_x2(f64x2::new([a[i], b[i]]) + f64x2::splat(self.links[i].theta_offset))
+            sin_cos_x2(f64x2::from([a[i], b[i]]) + f64x2::splat(self.links[i].theta_offset))
         });
         let (x, y, z) = (x.to_array(), y.to_array(), z.to_array());
         [0, 1].map(|l| Vector3::new(x[l], y[l], z[l]))

@@ -152,7 +152,7 @@ mod tests {
             let x = -700.0 + 1400.0 * i as f64 / 200_000.0;
             let (s, c) = sin_cos(x);
             worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
-            let (s2, c2) = sin_cos_x2(f64x2::new([x, -0.5 * x]));
+            let (s2, c2) = sin_cos_x2(f64x2::from([x, -0.5 * x]));
             let (sh, ch) = sin_cos(-0.5 * x);
             assert_eq!(s2.to_array().map(f64::to_bits), [s, sh].map(f64::to_bits));
             assert_eq!(c2.to_array().map(f64::to_bits), [c, ch].map(f64::to_bits));

@@ -131,7 +131,7 @@ impl Path {
     pub fn at_progress_pair(&self, tau: [f64; 2], ts: f64) -> [Vector3<f64>; 2] {
         match self {
             Path::Circle(circle) => {
-                let (s, c) = sin_cos_x2(f64x2::new(tau.map(|t| circle.angle(t))));
+                let (s, c) = sin_cos_x2(f64x2::from(tau.map(|t| circle.angle(t))));
                 let (s, c) = (s.to_array(), c.to_array());
                 [0, 1].map(|l| circle.point((s[l], c[l])))
             }
