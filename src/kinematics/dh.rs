@@ -68,6 +68,37 @@ pub struct DhChain {
     /// The joint zero offsets, padded with zeros to [`BATCH`] joints when the chain has
     /// at most that many.
     offsets: Option<[f64; BATCH]>,
+    /// The links at the tip's end whose joints turn about an axis through the tip (the
+    /// iiwa's and the UR's flange joint): their turns cannot move the tip, so the
+    /// position routines start from the point they leave, [`TipOnAxis`].
+    tip_on_axis: TipOnAxis,
+}
+
+/// How many links at the tip's end leave the tip on their joints' axes, and the tip's
+/// height `z` along the axis of the first of them (the sum of their offsets `d`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TipOnAxis {
+    links: usize,
+    z: f64,
+}
+
+impl TipOnAxis {
+    /// Walks back from the tip, as [`DhChain::tip_to_base`] does, while the point stays
+    /// at `(0, 0, z)`: a link keeps it there when it has no length `a` and no twist to
+    /// turn `z` off the axis. The sum runs in the same order as there, so the point is
+    /// the same to the bit.
+    fn of(links: &[DhLink]) -> Self {
+        let mut on = Self { links: 0, z: 0.0 };
+        for link in links.iter().rev() {
+            let twist_keeps = matches!(link.twist, Twist::None) || on.z == 0.0;
+            if link.a != 0.0 || !twist_keeps {
+                break;
+            }
+            on.links += 1;
+            on.z += link.d;
+        }
+        on
+    }
 }
 
 /// Rotation columns and origin of the frame reached so far along the chain.
@@ -131,7 +162,12 @@ impl DhChain {
             }
             o
         });
-        Self { links, offsets }
+        let tip_on_axis = TipOnAxis::of(&links);
+        Self {
+            links,
+            offsets,
+            tip_on_axis,
+        }
     }
 
     /// Number of joints.
@@ -144,7 +180,7 @@ impl DhChain {
     /// skipped unless `full` is set, since a position does not need it.
     #[inline(always)]
     fn walk(&self, q: &[f64], full: bool, mut before_joint: impl FnMut(usize, &Frame)) -> Frame {
-        match self.batch_sin_cos(q) {
+        match self.batch_sin_cos::<BATCH>(q) {
             Some((sin, cos)) => self.walk_with(|i| (sin[i], cos[i]), full, before_joint),
             None => self.walk_with(
                 |i| sin_cos(q[i] + self.links[i].theta_offset),
@@ -174,17 +210,19 @@ impl DhChain {
         f
     }
 
-    /// Up to [`BATCH`] joints, the sines and cosines of every joint angle, in one loop
-    /// over a fixed-size array: the kernel has no branches, so the compiler runs it on
-    /// two angles per instruction, the same operations lane for lane (the same bits as
-    /// one joint at a time). `None` for a longer chain.
+    /// Up to `N` ≤ [`BATCH`] joints, the sines and cosines of the first `N` joint angles
+    /// (past the chain's end, of its padding zeros), in one loop over a fixed-size array:
+    /// the kernel has no branches, so the compiler runs it on two angles per instruction,
+    /// the same operations lane for lane (the same bits as one joint at a time). `None`
+    /// for a chain longer than [`BATCH`].
     #[inline(always)]
-    fn batch_sin_cos(&self, q: &[f64]) -> Option<([f64; BATCH], [f64; BATCH])> {
-        let mut angle = self.offsets?;
-        for (a, &qi) in angle.iter_mut().zip(q) {
-            *a += qi;
+    fn batch_sin_cos<const N: usize>(&self, q: &[f64]) -> Option<([f64; N], [f64; N])> {
+        let offsets = self.offsets?;
+        let mut angle = [0.0; N];
+        for ((a, &o), &qi) in angle.iter_mut().zip(&offsets).zip(q) {
+            *a = o + qi;
         }
-        let (mut sin, mut cos) = ([0.0; BATCH], [0.0; BATCH]);
+        let (mut sin, mut cos) = ([0.0; N], [0.0; N]);
         for ((s, c), &a) in sin.iter_mut().zip(&mut cos).zip(&angle) {
             (*s, *c) = sin_cos(a);
         }
@@ -194,17 +232,28 @@ impl DhChain {
     /// End-effector (last frame origin) position for joint angles `q` (rad).
     /// `q` must hold exactly [`DhChain::dof`] values.
     ///
-    /// Up to [`BATCH`] joints, all the sines and cosines come first
+    /// Up to [`BATCH`] joints, all the sines and cosines it needs come first
     /// ([`DhChain::batch_sin_cos`]: 47 ns for the iiwa against 56 ns one joint at a
-    /// time).
+    /// time), in as few lanes as the joints that can move the tip fill (six of the
+    /// iiwa's seven).
     #[inline]
     pub fn position(&self, q: &[f64]) -> Vector3<f64> {
         debug_assert_eq!(q.len(), self.links.len());
-        let [x, y, z] = match self.batch_sin_cos(q) {
-            Some((sin, cos)) => self.tip_to_base(|i| (sin[i], cos[i])),
-            None => self.tip_to_base(|i| sin_cos(q[i] + self.links[i].theta_offset)),
+        let batched = match self.links.len() - self.tip_on_axis.links {
+            0..=4 => self.position_batched::<4>(q),
+            5 | 6 => self.position_batched::<6>(q),
+            _ => self.position_batched::<BATCH>(q),
         };
+        let [x, y, z] = batched
+            .unwrap_or_else(|| self.tip_to_base(|i| sin_cos(q[i] + self.links[i].theta_offset)));
         Vector3::new(x, y, z)
+    }
+
+    /// [`DhChain::position`] from `N` joints' sines and cosines computed together.
+    #[inline(always)]
+    fn position_batched<const N: usize>(&self, q: &[f64]) -> Option<[f64; 3]> {
+        let (sin, cos) = self.batch_sin_cos::<N>(q)?;
+        Some(self.tip_to_base(|i| (sin[i], cos[i])))
     }
 
     /// [`DhChain::position`] of `a` and of `b` at once, one in each lane of the same SIMD
@@ -223,11 +272,14 @@ impl DhChain {
     /// Maps the tip point back to the base, `p ← Rz(θ)(Rx(α)p + a·x̂) + d·ẑ`, last link
     /// first (a point costs about a third of the arithmetic of a frame), with joint `i`'s
     /// `(sin θ, cos θ)` from `sin_cos(i)`: for one joint vector, or for one per lane.
+    /// The links that leave the tip on their axes are not walked and their joints'
+    /// sines not asked for: each would turn the point `(0, 0, z)` into itself.
     #[inline(always)]
     fn tip_to_base<L: Lanes>(&self, sin_cos: impl Fn(usize) -> (L, L)) -> [L; 3] {
         let c = L::splat;
-        let (mut x, mut y, mut z) = (c(0.0), c(0.0), c(0.0));
-        for (i, link) in self.links.iter().enumerate().rev() {
+        let (mut x, mut y, mut z) = (c(0.0), c(0.0), c(self.tip_on_axis.z));
+        let turning = self.links.len() - self.tip_on_axis.links;
+        for (i, link) in self.links[..turning].iter().enumerate().rev() {
             (y, z) = match link.twist {
                 Twist::None => (y, z),
                 Twist::Quarter(sign) => (z * c(-sign), y * c(sign)),
@@ -355,6 +407,62 @@ mod tests {
             let bits = |p: Vector3<f64>| p.map(f64::to_bits);
             assert_eq!(bits(pa), bits(chain.position(&a)));
             assert_eq!(bits(pb), bits(chain.position(&b)));
+        }
+    }
+
+    /// The links that leave the tip on their axes are counted from the tip, and leaving
+    /// them out of the walk gives the position of the whole walk (equal coordinates;
+    /// only the sign of an exact zero could differ).
+    #[test]
+    fn a_joint_about_the_tip_is_not_walked() {
+        let iiwa = [
+            (0.34, -FRAC_PI_2),
+            (0.0, FRAC_PI_2),
+            (0.4, FRAC_PI_2),
+            (0.0, -FRAC_PI_2),
+            (0.4, -FRAC_PI_2),
+            (0.0, FRAC_PI_2),
+            (0.126, 0.0),
+        ];
+        let links = |rows: &[(f64, f64)]| {
+            rows.iter()
+                .map(|&(d, alpha)| DhLink::new(d, 0.0, alpha, 0.1))
+                .collect()
+        };
+        let one = DhChain::new(links(&iiwa));
+        assert_eq!(one.tip_on_axis, TipOnAxis { links: 1, z: 0.126 });
+        // A twist at the tip itself keeps the point: it is still at the origin there.
+        let two = DhChain::new(links(&[
+            (0.3, FRAC_PI_2),
+            (0.0, FRAC_PI_2),
+            (0.05, 0.0),
+            (0.1, 0.7),
+        ]));
+        assert_eq!(
+            two.tip_on_axis,
+            TipOnAxis {
+                links: 2,
+                z: 0.1 + 0.05
+            }
+        );
+        assert_eq!(planar(3).tip_on_axis.links, 0);
+        for chain in [one, two] {
+            let walked_whole = DhChain {
+                tip_on_axis: TipOnAxis { links: 0, z: 0.0 },
+                ..chain.clone()
+            };
+            for k in 0..50 {
+                let q: Vec<f64> = (0..chain.dof())
+                    .map(|i| (k * 5 + i) as f64 * 0.41 - 2.5)
+                    .collect();
+                assert_eq!(chain.position(&q), walked_whole.position(&q));
+                let b: Vec<f64> = q.iter().map(|x| 0.7 - x).collect();
+                assert_eq!(
+                    chain.position_pair(&q, &b),
+                    walked_whole.position_pair(&q, &b)
+                );
+                assert!((chain.pose(&q).translation.vector - chain.position(&q)).norm() < 1e-14);
+            }
         }
     }
 
