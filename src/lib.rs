@@ -2,7 +2,7 @@
 //! under time-varying joint velocity limits.
 //!
 //! Data flows one way: a [`PlanRequest`] (JSON) is validated once into a [`Task`]
-//! (robot, path, velocity profile, solver), [`plan`] runs the sample-by-sample loop of
+//! (robot, path, velocity profile, solver), [`plan()`] runs the sample-by-sample loop of
 //! the paper's Algorithm 1, and the result is a [`Trajectory`] with its summary. This
 //! library has no web dependency; the HTTP service and the CLI translate to and from it.
 

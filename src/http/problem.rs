@@ -184,9 +184,9 @@ impl Problem {
 
     /// 422: a well-formed request that cannot be planned; lists every bad field.
     ///
-    /// An answer stays small whatever was sent: at most [`MAX_LISTED_ERRORS`] entries,
-    /// each message cut at [`MAX_MESSAGE_CHARS`] (a parser's message may quote much of a
-    /// megabyte document back).
+    /// An answer stays small whatever was sent: at most `MAX_LISTED_ERRORS` entries,
+    /// each message cut at `MAX_MESSAGE_CHARS` characters (a parser's message may quote
+    /// much of a megabyte document back).
     pub fn validation(e: ValidationError) -> Self {
         let total = e.errors.len();
         let mut errors: Vec<FieldError> = e

@@ -232,10 +232,9 @@ impl DhChain {
     /// End-effector (last frame origin) position for joint angles `q` (rad).
     /// `q` must hold exactly [`DhChain::dof`] values.
     ///
-    /// Up to [`BATCH`] joints, all the sines and cosines it needs come first
-    /// ([`DhChain::batch_sin_cos`]: 47 ns for the iiwa against 56 ns one joint at a
-    /// time), in as few lanes as the joints that can move the tip fill (six of the
-    /// iiwa's seven).
+    /// Up to eight joints, all the sines and cosines it needs come first, in one loop
+    /// (47 ns for the iiwa against 56 ns one joint at a time), in as few lanes as the
+    /// joints that can move the tip fill (six of the iiwa's seven).
     #[inline]
     pub fn position(&self, q: &[f64]) -> Vector3<f64> {
         debug_assert_eq!(q.len(), self.links.len());

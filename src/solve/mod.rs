@@ -1,6 +1,6 @@
 //! One trait for "the best joints for this sample inside this box", and one file per
 //! method, each owning its request parameters, defaults, ranges and validation. The
-//! plan loop ([`crate::plan`]) owns time, the box, the accept rule and the round cap; a
+//! plan loop ([`mod@crate::plan`]) owns time, the box, the accept rule and the round cap; a
 //! solver only searches.
 //!
 //! Every candidate a solver evaluates goes through the sample's objective

@@ -135,7 +135,7 @@ impl Task {
             .at_progress(self.progress_at(t), self.sample_interval)
     }
 
-    /// [`Task::target_at`] at two times, as [`super::Path::at_progress_pair`] gives them.
+    /// [`Task::target_at`] at two times, as [`Path::at_progress_pair`] gives them.
     pub fn targets_at(&self, t: [f64; 2]) -> [Vector3<f64>; 2] {
         self.path
             .at_progress_pair(t.map(|t| self.progress_at(t)), self.sample_interval)
