@@ -175,6 +175,11 @@ impl DhChain {
         self.links.len()
     }
 
+    /// The joints that can move the tip: all but those of [`TipOnAxis`], base first.
+    fn turning(&self) -> usize {
+        self.links.len() - self.tip_on_axis.links
+    }
+
     /// Walks the chain from the base, calling `before_joint(i, frame)` with the frame
     /// whose z axis is joint `i`'s axis, and returns the last frame. The last twist is
     /// skipped unless `full` is set, since a position does not need it.
@@ -238,7 +243,7 @@ impl DhChain {
     #[inline]
     pub fn position(&self, q: &[f64]) -> Vector3<f64> {
         debug_assert_eq!(q.len(), self.links.len());
-        let batched = match self.links.len() - self.tip_on_axis.links {
+        let batched = match self.turning() {
             0..=4 => self.position_batched::<4>(q),
             5 | 6 => self.position_batched::<6>(q),
             _ => self.position_batched::<BATCH>(q),
@@ -277,8 +282,7 @@ impl DhChain {
     fn tip_to_base<L: Lanes>(&self, sin_cos: impl Fn(usize) -> (L, L)) -> [L; 3] {
         let c = L::splat;
         let (mut x, mut y, mut z) = (c(0.0), c(0.0), c(self.tip_on_axis.z));
-        let turning = self.links.len() - self.tip_on_axis.links;
-        for (i, link) in self.links[..turning].iter().enumerate().rev() {
+        for (i, link) in self.links[..self.turning()].iter().enumerate().rev() {
             (y, z) = match link.twist {
                 Twist::None => (y, z),
                 Twist::Quarter(sign) => (z * c(-sign), y * c(sign)),
