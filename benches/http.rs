@@ -17,11 +17,16 @@
 //!   leaves out the samples).
 //!
 //! The four phases alternate (library, HTTP, joints, summary, then again) for
-//! `BENCH_ROUNDS` rounds (default 3) of `BENCH_SECS` seconds each (default 5), so that
-//! drift of the machine shows up as a spread rather than a bias. Prints plans/s, the
-//! ratios to the library (over all rounds, and the median of each round's), p50/p99
-//! latency, and the server's (or the library's) and the client's CPU time per plan and
-//! the share of the cores busy in each phase.
+//! `BENCH_ROUNDS` rounds (default 8) of `BENCH_SECS` seconds each (default 2), so that
+//! drift of the machine shows up as a spread rather than a bias: on a shared machine
+//! whose speed moves by a tenth within seconds, many short rounds give a steadier median
+//! than a few long ones. Prints plans/s, the ratios to the library (over all rounds, and
+//! the median of each round's), p50/p99 latency, and the server's (or the library's) and
+//! the client's CPU time per plan and the share of the cores busy in each phase.
+//!
+//! Then what rendering each answer costs against a plan, alone on one thread, and the
+//! ratio each phase could reach at most if it cost, besides its own rendering, only
+//! what the summary phase cost beyond the library: the floor the answer's JSON sets.
 //!
 //! Run: `cargo bench --bench http`.
 
@@ -53,8 +58,8 @@ fn main() {
         return client(&job);
     }
     // `cargo bench` passes `--bench`; this harness takes no other arguments.
-    let secs: f64 = load::env_or("BENCH_SECS", 5.0);
-    let rounds: usize = load::env_or("BENCH_ROUNDS", 3);
+    let secs: f64 = load::env_or("BENCH_SECS", 2.0);
+    let rounds: usize = load::env_or("BENCH_ROUNDS", 8);
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
     // Two client connections per solve worker by default: a closed loop of one per worker
     // leaves each worker idle for its client's whole round trip, which measures the
@@ -128,6 +133,7 @@ fn main() {
         }
         println!("{}", line.trim_end_matches(','));
     }
+    let rendered = Rendering::measure(&library, &request);
     let metric = |name: &str| server.metric(name);
     println!(
         "server-side mean solve time under HTTP: {:.2} ms",
@@ -158,6 +164,7 @@ fn main() {
             100.0 * (phase.cpu + phase.client_cpu) / (cores as f64 * seconds)
         );
     }
+    rendered.report(&phases);
     for phase in phases.iter().skip(1) {
         let rounds: Vec<f64> = phase
             .rates
@@ -312,6 +319,120 @@ fn parse_client(text: &str) -> Ran {
         latencies,
         client_cpu: cpu.parse().expect("CPU"),
     }
+}
+
+/// What rendering the answers costs against planning, on one thread of this process with
+/// the machine otherwise idle: the share of the HTTP phases' gap to the library that is
+/// the JSON text itself, which no server of that answer can avoid.
+struct Rendering {
+    /// A plan through the library (ms).
+    plan: f64,
+    /// Each HTTP phase's answer, in the phases' order: its name, bytes and time (ms).
+    answers: Vec<(&'static str, usize, f64)>,
+    /// The whole answer's numbers alone, as one JSON array: how many, and time (ms).
+    numbers: (usize, f64),
+}
+
+impl Rendering {
+    /// Medians over 11 rounds, each timing 20 plans and 200 of each rendering.
+    fn measure(library: &RobotLibrary, request: &PlanRequest) -> Self {
+        let task = request
+            .validate(library, &Limits::default())
+            .expect("valid");
+        let cancel = AtomicBool::new(false);
+        let traj = basplan::plan(&task, &cancel).expect("plan");
+        let mut numbers = Vec::new();
+        for k in 0..traj.len() {
+            let s = traj.sample_body(k);
+            numbers.push(s.t);
+            let error = [s.error];
+            let parts: [&[f64]; 7] = [
+                s.joints,
+                s.velocities,
+                s.accelerations,
+                &s.position,
+                &s.target,
+                &error,
+                s.velocity_limit,
+            ];
+            numbers.extend(parts.concat());
+        }
+        let render: [(&'static str, Render); 4] = [
+            ("HTTP", Box::new(|| json(&traj.body(None)))),
+            ("joints", Box::new(|| json(&traj.body(None).joints_only()))),
+            (
+                "summary",
+                Box::new(|| json(&traj.body(None).summary_only())),
+            ),
+            ("numbers", Box::new(|| json(&numbers))),
+        ];
+        let per_call = |n: u32, f: &dyn Fn() -> usize| {
+            let start = std::time::Instant::now();
+            for _ in 0..n {
+                std::hint::black_box(f());
+            }
+            start.elapsed().as_secs_f64() * 1e3 / f64::from(n)
+        };
+        let mut times = vec![Vec::new(); render.len() + 1];
+        for _ in 0..11 {
+            times[0].push(per_call(20, &|| {
+                basplan::plan(&task, &cancel).expect("plan").len()
+            }));
+            for (i, (_, f)) in render.iter().enumerate() {
+                times[i + 1].push(per_call(200, &|| f().len()));
+            }
+        }
+        let mut answers: Vec<_> = render
+            .iter()
+            .zip(&times[1..])
+            .map(|((name, f), t)| (*name, f().len(), median(t)))
+            .collect();
+        let (_, _, numbers_ms) = answers.pop().expect("the numbers' rendering");
+        Rendering {
+            plan: median(&times[0]),
+            answers,
+            numbers: (numbers.len(), numbers_ms),
+        }
+    }
+
+    /// Prints each answer's rendering against a plan, and the ratio to the library each
+    /// phase would reach if, besides its own rendering, it cost only what the summary
+    /// phase cost beyond the library and its rendering (sockets, HTTP, the store).
+    fn report(&self, phases: &[Phase]) {
+        let per_plan = |p: &Phase| (p.cpu + p.client_cpu) / p.plans.max(1) as f64 * 1e3;
+        let library = per_plan(&phases[0]);
+        let summary = phases.iter().find(|p| p.name == "summary");
+        let fixed = summary.and_then(|p| {
+            let (_, _, render) = self.answers.iter().find(|a| a.0 == p.name)?;
+            Some(per_plan(p) - library - render)
+        });
+        println!(
+            "rendering alone, one thread: a plan {:.3} ms; the whole answer's {} numbers alone {:.3} ms ({:.1}% of a plan)",
+            self.plan,
+            self.numbers.0,
+            self.numbers.1,
+            100.0 * self.numbers.1 / self.plan
+        );
+        for (name, bytes, ms) in &self.answers {
+            let ceiling = fixed.map_or(String::new(), |fixed| {
+                format!(
+                    "; with the summary phase's other costs ({fixed:.3} ms a plan), at most {:.3} of the library",
+                    library / (library + fixed + ms)
+                )
+            });
+            println!(
+                "  {name:8} answer {bytes} bytes in {ms:.3} ms ({:.1}% of a plan){ceiling}",
+                100.0 * ms / self.plan
+            );
+        }
+    }
+}
+
+/// Renders one answer.
+type Render<'a> = Box<dyn Fn() -> Vec<u8> + 'a>;
+
+fn json<T: serde::Serialize + ?Sized>(value: &T) -> Vec<u8> {
+    serde_json::to_vec(value).expect("JSON")
 }
 
 fn median(xs: &[f64]) -> f64 {

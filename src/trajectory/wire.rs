@@ -172,6 +172,20 @@ impl Serialize for JointSamples<'_> {
     }
 }
 
+impl PlanBody<'_> {
+    /// The same body with each sample as its time and joints only (`?fields=joints`).
+    pub fn joints_only(mut self) -> Self {
+        self.joint_samples = self.samples.take().map(Samples::joints_only);
+        self
+    }
+
+    /// The same body without its samples (`?fields=summary`).
+    pub fn summary_only(mut self) -> Self {
+        self.samples = None;
+        self
+    }
+}
+
 impl Trajectory {
     /// The JSON body of the plan, under `id` when it is stored.
     pub fn body<'a>(&'a self, id: Option<&'a str>) -> PlanBody<'a> {

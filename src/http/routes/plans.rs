@@ -236,12 +236,12 @@ fn render(
 ) -> Result<Response, Problem> {
     let bytes = match format {
         Format::Json => {
-            let mut body = traj.body(id);
-            match fields {
-                Fields::All => {}
-                Fields::Joints => body.joint_samples = body.samples.take().map(|s| s.joints_only()),
-                Fields::Summary => body.samples = None,
-            }
+            let body = traj.body(id);
+            let body = match fields {
+                Fields::All => body,
+                Fields::Joints => body.joints_only(),
+                Fields::Summary => body.summary_only(),
+            };
             serde_json::to_vec(&body).map_err(|e| e.to_string())
         }
         Format::Csv => {
