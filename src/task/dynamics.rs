@@ -27,49 +27,53 @@ pub struct Dynamics {
     pub jerk: Vec<f64>,
 }
 
-/// Per-joint factors from a request's scale; pointers under `pointer`.
+/// Per-joint factors from a request's scale for `dof` joints; pointers under `pointer`.
+/// Without a joint count (no valid robot) the factors are still checked, all but their
+/// number, and the result is `None`.
 fn factors(
     p: &mut Problems,
     pointer: &str,
     req: Option<&LimitScaleRequest>,
-    dof: usize,
+    dof: Option<usize>,
 ) -> Option<Vec<f64>> {
     let Some(req) = req else {
-        return Some(vec![1.0; dof]);
+        return dof.map(|dof| vec![1.0; dof]);
     };
-    match &req.scale {
-        Scale::All(f) => p
-            .within(&format!("{pointer}/scale"), *f, SCALE)
-            .map(|f| vec![f; dof]),
-        Scale::PerJoint(v) if v.len() != dof => {
+    match (&req.scale, dof) {
+        (Scale::All(f), dof) => {
+            let f = p.within(&format!("{pointer}/scale"), *f, SCALE);
+            f.zip(dof).map(|(f, dof)| vec![f; dof])
+        }
+        (Scale::PerJoint(v), Some(dof)) if v.len() != dof => {
             p.push(
                 format!("{pointer}/scale"),
                 format!("must hold one factor per joint ({dof}), got {}", v.len()),
             );
             None
         }
-        Scale::PerJoint(v) => {
+        (Scale::PerJoint(v), dof) => {
             let ok = v.iter().enumerate().fold(true, |ok, (i, &f)| {
                 p.within(&format!("{pointer}/scale/{i}"), f, SCALE)
                     .is_some()
                     && ok
             });
-            ok.then(|| v.clone())
+            dof.and(ok.then(|| v.clone()))
         }
     }
 }
 
-/// The robot's acceleration and jerk limits, scaled by the request.
+/// The robot's acceleration and jerk limits, scaled by the request; `None` without a
+/// valid robot, once the scales are checked.
 pub(crate) fn validate_dynamics(
     p: &mut Problems,
     acceleration: Option<&LimitScaleRequest>,
     jerk: Option<&LimitScaleRequest>,
-    robot: &Robot,
+    robot: Option<&Robot>,
 ) -> Option<Dynamics> {
-    let dof = robot.dof();
+    let dof = robot.map(Robot::dof);
     let a = factors(p, "/acceleration_limit", acceleration, dof);
     let j = factors(p, "/jerk_limit", jerk, dof);
-    let (a, j) = (a?, j?);
+    let (a, j, robot) = (a?, j?, robot?);
     let joints = robot.joints();
     Some(Dynamics {
         acceleration: joints

@@ -229,26 +229,21 @@ impl PlanRequest {
             RobotRef::Urdf(urdf) => inline_robot(&mut p, urdf.validate()),
         };
         let timing = timing::validate_timing(&mut p, self.duration, self.sample_interval, limits);
-        let path =
-            timing.and_then(|t| path::validate_path(&mut p, &self.path, t.duration, t.samples));
+        let path = path::validate_path(&mut p, &self.path, timing);
         let accept_and_solver = self.solver.validate(&mut p, limits);
         let steady = timing::validate_steady_state_from(&mut p, self.steady_state_from, timing);
         let workspace = self
             .workspace
             .as_ref()
             .and_then(|w| validate_workspace(&mut p, w));
-        let velocity = robot
-            .as_ref()
-            .and_then(|r| velocity::validate_velocity(&mut p, &self.velocity_limit, r));
+        let velocity = velocity::validate_velocity(&mut p, &self.velocity_limit, robot.as_deref());
         let law = timing::validate_law(&mut p, self.timing.as_ref(), &self.path, timing);
-        let dynamics = robot.as_ref().and_then(|r| {
-            dynamics::validate_dynamics(
-                &mut p,
-                self.acceleration_limit.as_ref(),
-                self.jerk_limit.as_ref(),
-                r,
-            )
-        });
+        let dynamics = dynamics::validate_dynamics(
+            &mut p,
+            self.acceleration_limit.as_ref(),
+            self.jerk_limit.as_ref(),
+            robot.as_deref(),
+        );
         if let (Some(r), Some(_), Some(d)) = (&robot, &velocity, &dynamics) {
             dynamics::check_rate(&mut p, &self.velocity_limit, r, d);
         }

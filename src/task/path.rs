@@ -3,7 +3,7 @@
 //! answers a finite point for every sample of its task.
 
 use super::request::{CircleRequest, LineRequest, PathRequest, PolylineRequest, SamplesRequest};
-use super::timing::MAX_DURATION_S;
+use super::timing::{MAX_DURATION_S, Timing};
 use crate::kinematics::sin_cos_x2;
 use crate::validation::{Documented, Problems, Range};
 use nalgebra::Vector3;
@@ -158,14 +158,16 @@ fn lerp(points: &[Vector3<f64>], at: Between) -> Vector3<f64> {
     }
 }
 
-/// The validated path of a request over `duration` with `n` samples.
+/// The validated path of a request over the time grid `timing`. Without a valid grid
+/// (its problems recorded) the path's own fields are still checked, so that a request
+/// hears of all its problems at once, and the result is `None`.
 pub(crate) fn validate_path(
     p: &mut Problems,
     req: &PathRequest,
-    duration: f64,
-    n: usize,
+    timing: Option<Timing>,
 ) -> Option<Path> {
     const M: f64 = MAX_COORDINATE_M;
+    let duration = timing.map(|t| t.duration);
     match req {
         PathRequest::Circle(CircleRequest {
             center,
@@ -181,7 +183,7 @@ pub(crate) fn validate_path(
             let bv = p.point("/path/b", *b, M);
             let period = match period {
                 Some(v) => p.within("/path/period", *v, PERIOD),
-                None => Some(duration),
+                None => duration,
             };
             let (av, bv) = (vec3(av?), vec3(bv?));
             let (na, nb) = (av.norm(), bv.norm());
@@ -213,7 +215,7 @@ pub(crate) fn validate_path(
             Some(Path::Line {
                 from: vec3(f?),
                 to: vec3(t?),
-                duration,
+                duration: duration?,
             })
         }
         PathRequest::Polyline(PolylineRequest { points, times, .. }) => {
@@ -257,14 +259,16 @@ pub(crate) fn validate_path(
             })
         }
         PathRequest::Samples(SamplesRequest { points, .. }) => {
-            if points.len() != n {
+            let n = timing.map(|t| t.samples);
+            if let Some(n) = n.filter(|&n| n != points.len()) {
                 p.push(
                     "/path/points",
                     format!("must hold one target per sample (duration/sample_interval + 1 = {n}), got {}", points.len()),
                 );
                 return None;
             }
-            validate_points(p, points).map(Path::Samples)
+            let points = validate_points(p, points);
+            n.and(points).map(Path::Samples)
         }
     }
 }
@@ -313,6 +317,54 @@ pub(crate) fn documented() -> Vec<Documented> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Without a valid time grid each kind of path still has its own fields checked and
+    /// named, and no path is built; with one, the same good path is built.
+    #[test]
+    fn a_path_is_checked_without_a_time_grid() {
+        let grid = Timing {
+            duration: 1.0,
+            sample_interval: 0.5,
+            samples: 3,
+        };
+        let check = |json: &str, timing| {
+            let req: PathRequest = serde_json::from_str(json).expect("path request");
+            let mut p = Problems::default();
+            let built = validate_path(&mut p, &req, timing).is_some();
+            let named: Vec<String> = p.finish().err().map_or(Vec::new(), |e| {
+                e.errors.into_iter().map(|e| e.pointer).collect()
+            });
+            (built, named)
+        };
+        let far = 2.0 * MAX_COORDINATE_M;
+        let cases = [
+            (
+                r#"{"type":"circle","center":[0,0,0],"diameter":0.2,"a":[1,0,0],"b":[0,1,0]}"#
+                    .to_owned(),
+                format!(
+                    r#"{{"type":"circle","center":[0,0,{far}],"diameter":-1,"a":[1,0,0],"b":[0,1,0]}}"#
+                ),
+                vec!["/path/center/2", "/path/diameter"],
+            ),
+            (
+                r#"{"type":"line","from":[0,0,0],"to":[0,0,1]}"#.to_owned(),
+                format!(r#"{{"type":"line","from":[0,0,0],"to":[{far},0,1]}}"#),
+                vec!["/path/to/0"],
+            ),
+            (
+                r#"{"type":"samples","points":[[0,0,0],[0,0,1],[0,0,2]]}"#.to_owned(),
+                format!(r#"{{"type":"samples","points":[[0,0,0],[0,{far},1]]}}"#),
+                vec!["/path/points/1/1"],
+            ),
+        ];
+        for (good, bad, pointers) in cases {
+            assert_eq!(check(&good, Some(grid)), (true, vec![]), "{good}");
+            assert_eq!(check(&good, None), (false, vec![]), "{good}");
+            let (built, named) = check(&bad, None);
+            assert!(!built, "{bad}");
+            assert_eq!(named, pointers, "{bad}");
+        }
+    }
 
     #[test]
     fn circle_follows_eq_14() {

@@ -137,23 +137,30 @@ impl TimeLaw {
 }
 
 /// The request's time law over `timing`; the default is rest to rest, except for a
-/// `samples` path, whose per-sample targets already carry their own timing.
+/// `samples` path, whose per-sample targets already carry their own timing. Without a
+/// valid grid (its problems recorded) a ramp is checked against the longest duration's
+/// half, and the result is `None`.
 pub(crate) fn validate_law(
     p: &mut Problems,
     req: Option<&TimingRequest>,
     path: &PathRequest,
     timing: Option<Timing>,
 ) -> Option<TimeLaw> {
-    let duration = timing?.duration;
+    let duration = timing.map(|t| t.duration);
     let ramp = match req {
-        Some(TimingRequest::Constant) => return Some(TimeLaw::Constant),
-        None if matches!(path, PathRequest::Samples(_)) => return Some(TimeLaw::Constant),
-        None | Some(TimingRequest::RestToRest { ramp: None }) => DEFAULT_RAMP_S.min(duration / 4.0),
+        Some(TimingRequest::Constant) => return timing.and(Some(TimeLaw::Constant)),
+        None if matches!(path, PathRequest::Samples(_)) => {
+            return timing.and(Some(TimeLaw::Constant));
+        }
+        None | Some(TimingRequest::RestToRest { ramp: None }) => {
+            DEFAULT_RAMP_S.min(duration? / 4.0)
+        }
         Some(TimingRequest::RestToRest { ramp: Some(r) }) => {
-            p.within("/timing/ramp", *r, Range::positive(duration / 2.0))?
+            let half = duration.unwrap_or(MAX_DURATION_S) / 2.0;
+            p.within("/timing/ramp", *r, Range::positive(half))?
         }
     };
-    let ts = timing?.sample_interval;
+    let (duration, ts) = timing.map(|t| (t.duration, t.sample_interval))?;
     if ts < MIN_REST_TO_REST_TS {
         p.push(
             "/sample_interval",
@@ -181,10 +188,16 @@ pub(crate) fn validate_steady_state_from(
     from: Option<f64>,
     timing: Option<Timing>,
 ) -> Option<f64> {
-    let t = timing?.duration;
+    let t = timing.map(|t| t.duration);
     match from {
-        Some(s) => p.within("/steady_state_from", s, Range::closed(0.0, t)),
-        None => Some(t / 5.0),
+        // Without a valid duration, against the documented range, so that a bad start is
+        // named beside a bad grid.
+        Some(s) => {
+            let range = t.map_or(STEADY_STATE_FROM, |t| Range::closed(0.0, t));
+            p.within("/steady_state_from", s, range)
+                .filter(|_| t.is_some())
+        }
+        None => t.map(|t| t / 5.0),
     }
 }
 

@@ -67,15 +67,37 @@ impl VelocityProfile {
     }
 }
 
-/// The validated velocity-limit profile for `robot`.
+/// The validated velocity-limit profile for `robot`. Without a valid robot (its problems
+/// recorded) the parameters are still checked, all but the scale's length, and the
+/// result is `None`.
 pub(crate) fn validate_velocity(
     p: &mut Problems,
     v: &VelocityLimitRequest,
-    robot: &Robot,
+    robot: Option<&Robot>,
 ) -> Option<VelocityProfile> {
     let h = p.within("/velocity_limit/h", v.h, H);
     let w = p.within("/velocity_limit/w", v.w, SIGNED_RATE);
     let omega = p.within("/velocity_limit/omega", v.omega, SIGNED_RATE);
+    let dof = robot.map(Robot::dof);
+    let scale = match (&v.scale, dof) {
+        (Some(s), Some(dof)) if s.len() != dof => {
+            p.push(
+                "/velocity_limit/scale",
+                format!("must hold one factor per joint ({dof}), got {}", s.len()),
+            );
+            None
+        }
+        (Some(s), _) => {
+            let mut ok = true;
+            for (i, &f) in s.iter().enumerate() {
+                ok &= p
+                    .within(&format!("/velocity_limit/scale/{i}"), f, SCALE)
+                    .is_some();
+            }
+            ok.then(|| s.clone())
+        }
+        (None, dof) => dof.map(|dof| vec![1.0; dof]),
+    };
     let (h, w, omega) = (h?, w?, omega?);
     // The smallest value φ(t) takes over all t for ω ≠ 0. With ω = 0 the limit is h, but
     // the rule is the one the README states for every ω: a request with |w| ≥ h asks for a
@@ -88,29 +110,9 @@ pub(crate) fn validate_velocity(
                 "h - |w| must be > 0 so that the limit stays positive at all times (got {floor})"
             ),
         );
-    }
-    let dof = robot.dof();
-    let scale = match &v.scale {
-        Some(s) if s.len() != dof => {
-            p.push(
-                "/velocity_limit/scale",
-                format!("must hold one factor per joint ({dof}), got {}", s.len()),
-            );
-            None
-        }
-        Some(s) => {
-            let ok = s.iter().enumerate().all(|(i, &f)| {
-                p.within(&format!("/velocity_limit/scale/{i}"), f, SCALE)
-                    .is_some()
-            });
-            ok.then(|| s.clone())
-        }
-        None => Some(vec![1.0; dof]),
-    };
-    if floor <= 0.0 {
         return None;
     }
-    let caps = robot.joints().iter().map(|j| j.max_speed).collect();
+    let caps = robot?.joints().iter().map(|j| j.max_speed).collect();
     Some(VelocityProfile::new(h, w, omega, scale?, caps))
 }
 

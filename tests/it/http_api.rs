@@ -458,6 +458,33 @@ fn every_error_class_is_a_problem() {
         e.sort();
         e
     };
+    // A field's problem does not hide another's that does not depend on it: an unknown
+    // robot and a sample interval of 0 leave the path, the velocity limit, the limit
+    // scales, the ramp and the steady-state window checked and named.
+    let mut behind = base.clone();
+    behind["robot"] = json!("no-such-robot");
+    behind["sample_interval"] = json!(0);
+    behind["path"]["diameter"] = json!(-1);
+    behind["velocity_limit"]["h"] = json!(-1);
+    behind["acceleration_limit"] = json!({"scale": 2});
+    behind["jerk_limit"] = json!({"scale": [0.5, -1]});
+    behind["timing"] = json!({"law": "rest_to_rest", "ramp": -1});
+    behind["steady_state_from"] = json!(-1);
+    let named: Vec<String> = errors(&behind).into_iter().map(|(p, _)| p).collect();
+    assert_eq!(
+        named,
+        [
+            "/acceleration_limit/scale",
+            "/jerk_limit/scale/1",
+            "/path/diameter",
+            "/robot",
+            "/sample_interval",
+            "/steady_state_from",
+            "/timing/ramp",
+            "/velocity_limit/h"
+        ],
+        "{named:?}"
+    );
     let required = |p: &str| (p.to_owned(), "is required".to_owned());
     assert_eq!(
         errors(&json!({"robot": "ur5e"})),
