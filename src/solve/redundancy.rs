@@ -64,8 +64,9 @@ pub struct RedundancyRequest {
 }
 
 impl RedundancyRequest {
-    /// The validated objective for `robot`.
-    pub(crate) fn validate(&self, p: &mut Problems, robot: &Robot) -> Option<Redundancy> {
+    /// The validated objective for `robot`; `None` without a valid robot, once the
+    /// request's own fields are checked.
+    pub(crate) fn validate(&self, p: &mut Problems, robot: Option<&Robot>) -> Option<Redundancy> {
         if let (RedundancyObjective::LeastMotion, Some(_)) = (self.objective, self.weight) {
             p.push(
                 "/redundancy/weight",
@@ -78,7 +79,7 @@ impl RedundancyRequest {
             self.weight.unwrap_or(DEFAULT_WEIGHT),
             WEIGHT,
         )?;
-        let ranges = robot
+        let ranges = robot?
             .joints()
             .iter()
             .map(|j| (j.min.is_finite() && j.max.is_finite()).then_some((j.min, j.max)))
@@ -165,7 +166,7 @@ mod tests {
                 objective,
                 weight: None,
             }
-            .validate(&mut p, &robot)
+            .validate(&mut p, Some(&robot))
             .expect("valid");
             let mut grad = [0.0; 7];
             r.gradient(&q, &mut grad);
@@ -188,7 +189,7 @@ mod tests {
             objective: RedundancyObjective::LeastMotion,
             weight: Some(2.0),
         };
-        assert!(req.validate(&mut p, &robot).is_none());
+        assert!(req.validate(&mut p, Some(&robot)).is_none());
         assert_eq!(
             p.finish().expect_err("refused").errors[0].pointer,
             "/redundancy/weight"

@@ -262,20 +262,19 @@ impl PlanRequest {
                 );
             }
         }
-        let orientation = match (&robot, &initial, &accept_and_solver, &law) {
-            (Some(r), Some(q), Some((accept, _)), Some(law)) => orientation::validate_orientation(
-                &mut p,
-                &self.path,
-                r,
-                q,
+        let context = match (&robot, &initial, &accept_and_solver, &law) {
+            (Some(r), Some(q), Some((accept, _)), Some(law)) => Some((
+                r.as_ref(),
+                q.as_slice(),
                 (accept.orientation_band, law.is_rest_to_rest()),
-            ),
+            )),
             _ => None,
         };
-        let redundancy = match (&robot, &self.redundancy) {
-            (Some(r), Some(req)) => req.validate(&mut p, r),
-            _ => None,
-        };
+        let orientation = orientation::validate_orientation(&mut p, &self.path, context);
+        let redundancy = self
+            .redundancy
+            .as_ref()
+            .and_then(|req| req.validate(&mut p, robot.as_deref()));
         let complete = (
             robot,
             timing,

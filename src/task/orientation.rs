@@ -118,22 +118,27 @@ fn unit_quaternion(p: &mut Problems, pointer: &str, q: [f64; 4]) -> Option<UnitQ
     Some(UnitQuaternion::from_quaternion(quat))
 }
 
+/// What an orientation is checked against: the robot, its start configuration, the
+/// orientation band (rad) and whether the time law is rest to rest.
+pub(crate) type Context<'a> = (&'a Robot, &'a [f64], (f64, bool));
+
 /// The validated orientation of `path`, for `robot` starting at `start`, accepted within
 /// `orientation_band` (rad). A `rest_to_rest` plan must start on its orientation path, as
 /// it starts at rest: a joint at rest cannot also close a gap within the acceleration
-/// bounds and stay on the path.
+/// bounds and stay on the path. Without a context (its problems recorded) the
+/// orientation's own fields are still checked, and the result is `None`.
 pub(crate) fn validate_orientation(
     p: &mut Problems,
     path: &PathRequest,
-    robot: &Robot,
-    start: &[f64],
-    (orientation_band, rest_to_rest): (f64, bool),
+    context: Option<Context>,
 ) -> Option<Orientation> {
     let req = path.orientation()?;
     const AT: &str = "/path/orientation";
-    let start_orientation = UnitQuaternion::from_rotation_matrix(
-        &nalgebra::Rotation3::from_matrix_unchecked(robot.chain().frame(start).0),
-    );
+    let start_orientation = context.map(|(robot, start, _)| {
+        UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+            robot.chain().frame(start).0,
+        ))
+    });
     let misplaced = |p: &mut Problems, field: &str, kind: &str| {
         p.push(
             format!("{AT}/{field}"),
@@ -150,7 +155,7 @@ pub(crate) fn validate_orientation(
                     misplaced(p, field, "hold");
                 }
             }
-            Some(Target::Fixed(start_orientation))
+            start_orientation.map(Target::Fixed)
         }
         OrientationKind::Fixed => {
             if req.quaternions.is_some() {
@@ -194,6 +199,8 @@ pub(crate) fn validate_orientation(
         },
         scale: scale?,
     };
+    let ((robot, start, (orientation_band, rest_to_rest)), start_orientation) =
+        (context?, start_orientation?);
     check_reachable(p, &o, robot, start, &start_orientation, orientation_band);
     if rest_to_rest {
         let first = OrientationGoal::new(&o.at_progress(0.0, 1.0), o.free_axis);

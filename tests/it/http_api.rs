@@ -459,12 +459,15 @@ fn every_error_class_is_a_problem() {
         e
     };
     // A field's problem does not hide another's that does not depend on it: an unknown
-    // robot and a sample interval of 0 leave the path, the velocity limit, the limit
-    // scales, the ramp and the steady-state window checked and named.
+    // robot and a sample interval of 0 leave the path and its orientation, the velocity
+    // limit, the limit scales, the ramp, the steady-state window and the redundancy
+    // objective checked and named.
     let mut behind = base.clone();
     behind["robot"] = json!("no-such-robot");
     behind["sample_interval"] = json!(0);
     behind["path"]["diameter"] = json!(-1);
+    behind["path"]["orientation"] = json!({"type": "fixed", "quaternion": [2, 0, 0, 0]});
+    behind["redundancy"] = json!({"objective": "joint_centering", "weight": -1});
     behind["velocity_limit"]["h"] = json!(-1);
     behind["acceleration_limit"] = json!({"scale": 2});
     behind["jerk_limit"] = json!({"scale": [0.5, -1]});
@@ -477,6 +480,8 @@ fn every_error_class_is_a_problem() {
             "/acceleration_limit/scale",
             "/jerk_limit/scale/1",
             "/path/diameter",
+            "/path/orientation/quaternion",
+            "/redundancy/weight",
             "/robot",
             "/sample_interval",
             "/steady_state_from",
