@@ -328,6 +328,33 @@ impl Problems {
         ok.then_some(v)
     }
 
+    /// One factor per joint at `pointer`, each inside `range`. The number is checked
+    /// against `dof` when the joint count is known (a valid robot); the factors always,
+    /// each bad one named. `None` (recorded) when one is bad, and when `dof` is unknown.
+    pub(crate) fn factors(
+        &mut self,
+        pointer: &str,
+        factors: &[f64],
+        dof: Option<usize>,
+        range: Range,
+    ) -> Option<Vec<f64>> {
+        if let Some(dof) = dof.filter(|&dof| dof != factors.len()) {
+            self.push(
+                pointer,
+                format!(
+                    "must hold one factor per joint ({dof}), got {}",
+                    factors.len()
+                ),
+            );
+            return None;
+        }
+        let mut ok = true;
+        for (i, &f) in factors.iter().enumerate() {
+            ok &= self.within(&format!("{pointer}/{i}"), f, range).is_some();
+        }
+        dof.and(ok.then(|| factors.to_vec()))
+    }
+
     /// A whole count inside `range`.
     pub(crate) fn count(&mut self, pointer: &str, v: u64, range: Count) -> Option<u64> {
         if v < range.lo || v > range.hi {

@@ -39,26 +39,12 @@ fn factors(
     let Some(req) = req else {
         return dof.map(|dof| vec![1.0; dof]);
     };
-    match (&req.scale, dof) {
-        (Scale::All(f), dof) => {
+    match &req.scale {
+        Scale::All(f) => {
             let f = p.within(&format!("{pointer}/scale"), *f, SCALE);
             f.zip(dof).map(|(f, dof)| vec![f; dof])
         }
-        (Scale::PerJoint(v), Some(dof)) if v.len() != dof => {
-            p.push(
-                format!("{pointer}/scale"),
-                format!("must hold one factor per joint ({dof}), got {}", v.len()),
-            );
-            None
-        }
-        (Scale::PerJoint(v), dof) => {
-            let ok = v.iter().enumerate().fold(true, |ok, (i, &f)| {
-                p.within(&format!("{pointer}/scale/{i}"), f, SCALE)
-                    .is_some()
-                    && ok
-            });
-            dof.and(ok.then(|| v.clone()))
-        }
+        Scale::PerJoint(v) => p.factors(&format!("{pointer}/scale"), v, dof, SCALE),
     }
 }
 

@@ -263,11 +263,12 @@ impl PlanRequest {
             }
         }
         let context = match (&robot, &initial, &accept_and_solver, &law) {
-            (Some(r), Some(q), Some((accept, _)), Some(law)) => Some((
-                r.as_ref(),
-                q.as_slice(),
-                (accept.orientation_band, law.is_rest_to_rest()),
-            )),
+            (Some(r), Some(q), Some((accept, _)), Some(law)) => Some(orientation::Context {
+                robot: r,
+                start: q,
+                orientation_band: accept.orientation_band,
+                rest_to_rest: law.is_rest_to_rest(),
+            }),
             _ => None,
         };
         let orientation = orientation::validate_orientation(&mut p, &self.path, context);

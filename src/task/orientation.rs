@@ -118,12 +118,20 @@ fn unit_quaternion(p: &mut Problems, pointer: &str, q: [f64; 4]) -> Option<UnitQ
     Some(UnitQuaternion::from_quaternion(quat))
 }
 
-/// What an orientation is checked against: the robot, its start configuration, the
-/// orientation band (rad) and whether the time law is rest to rest.
-pub(crate) type Context<'a> = (&'a Robot, &'a [f64], (f64, bool));
+/// What an orientation is checked against, once each part is valid.
+pub(crate) struct Context<'a> {
+    /// The robot.
+    pub robot: &'a Robot,
+    /// Its start configuration.
+    pub start: &'a [f64],
+    /// The orientation band (rad).
+    pub orientation_band: f64,
+    /// Whether the time law is rest to rest.
+    pub rest_to_rest: bool,
+}
 
-/// The validated orientation of `path`, for `robot` starting at `start`, accepted within
-/// `orientation_band` (rad). A `rest_to_rest` plan must start on its orientation path, as
+/// The validated orientation of `path` for the context's robot from its start
+/// configuration, accepted within its orientation band. A `rest_to_rest` plan must start on its orientation path, as
 /// it starts at rest: a joint at rest cannot also close a gap within the acceleration
 /// bounds and stay on the path. Without a context (its problems recorded) the
 /// orientation's own fields are still checked, and the result is `None`.
@@ -134,10 +142,13 @@ pub(crate) fn validate_orientation(
 ) -> Option<Orientation> {
     let req = path.orientation()?;
     const AT: &str = "/path/orientation";
-    let start_orientation = context.map(|(robot, start, _)| {
-        UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
-            robot.chain().frame(start).0,
-        ))
+    // The context with the start configuration's orientation.
+    let started = context.map(|c| {
+        let frame = c.robot.chain().frame(c.start).0;
+        let orientation = UnitQuaternion::from_rotation_matrix(
+            &nalgebra::Rotation3::from_matrix_unchecked(frame),
+        );
+        (c, orientation)
     });
     let misplaced = |p: &mut Problems, field: &str, kind: &str| {
         p.push(
@@ -155,7 +166,7 @@ pub(crate) fn validate_orientation(
                     misplaced(p, field, "hold");
                 }
             }
-            start_orientation.map(Target::Fixed)
+            started.as_ref().map(|&(_, q)| Target::Fixed(q))
         }
         OrientationKind::Fixed => {
             if req.quaternions.is_some() {
@@ -199,10 +210,17 @@ pub(crate) fn validate_orientation(
         },
         scale: scale?,
     };
-    let ((robot, start, (orientation_band, rest_to_rest)), start_orientation) =
-        (context?, start_orientation?);
-    check_reachable(p, &o, robot, start, &start_orientation, orientation_band);
-    if rest_to_rest {
+    let (c, start_orientation) = started?;
+    let orientation_band = c.orientation_band;
+    check_reachable(
+        p,
+        &o,
+        c.robot,
+        c.start,
+        &start_orientation,
+        orientation_band,
+    );
+    if c.rest_to_rest {
         let first = OrientationGoal::new(&o.at_progress(0.0, 1.0), o.free_axis);
         let off = first.angle(&start_orientation.to_rotation_matrix().into_inner());
         if off > orientation_band {

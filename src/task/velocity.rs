@@ -79,24 +79,9 @@ pub(crate) fn validate_velocity(
     let w = p.within("/velocity_limit/w", v.w, SIGNED_RATE);
     let omega = p.within("/velocity_limit/omega", v.omega, SIGNED_RATE);
     let dof = robot.map(Robot::dof);
-    let scale = match (&v.scale, dof) {
-        (Some(s), Some(dof)) if s.len() != dof => {
-            p.push(
-                "/velocity_limit/scale",
-                format!("must hold one factor per joint ({dof}), got {}", s.len()),
-            );
-            None
-        }
-        (Some(s), _) => {
-            let mut ok = true;
-            for (i, &f) in s.iter().enumerate() {
-                ok &= p
-                    .within(&format!("/velocity_limit/scale/{i}"), f, SCALE)
-                    .is_some();
-            }
-            ok.then(|| s.clone())
-        }
-        (None, dof) => dof.map(|dof| vec![1.0; dof]),
+    let scale = match &v.scale {
+        Some(s) => p.factors("/velocity_limit/scale", s, dof, SCALE),
+        None => dof.map(|dof| vec![1.0; dof]),
     };
     let (h, w, omega) = (h?, w?, omega?);
     // The smallest value φ(t) takes over all t for ω ≠ 0. With ω = 0 the limit is h, but
