@@ -133,6 +133,9 @@ const SUMMARY = [
   ["max_velocity_ratio", "max |velocity| / limit", (s) => s.max_velocity_ratio],
   ["velocity_violations", "velocity-limit violations", (s) => s.velocity_violations],
   ["flagged_samples", "samples outside the error band", (s) => s.flagged_samples],
+  ["max_acceleration_ratio", "motion: max |acceleration| / limit", (s) => s.max_acceleration_ratio],
+  ["max_jerk_ratio", "motion: max |jerk| / limit", (s) => s.max_jerk_ratio],
+  ["path_deviation", "motion: max distance from the path (m)", (s) => s.path_deviation],
   ["max_orientation_error", "max orientation error (rad)", (s) => s.orientation?.max_error],
   ["steady_max_orientation_error", "steady-state max orientation error (rad)",
     (s) => s.orientation?.steady_state_max_error],
@@ -152,11 +155,24 @@ function format(v) {
 function renderSummary(plan) {
   const body = $("summary").tBodies[0];
   body.replaceChildren();
+  const s = plan.summary;
+  // What a gateway must know first: whether the robot can run the motion at all, and
+  // whether the plan misses the path anywhere.
+  const verdict = s.executable
+    ? (s.flagged_samples > 0 ? `executable; ${s.flagged_samples} samples miss the path` : "executable")
+    : `NOT EXECUTABLE from t = ${format(s.not_executable.t)} s: ${s.not_executable.reason}`;
+  const status = body.insertRow();
+  status.className = s.executable && s.flagged_samples === 0 ? "verdict ok" : "verdict bad";
+  status.insertCell().textContent = "motion";
+  const cell = status.insertCell();
+  cell.dataset.field = "executable";
+  cell.dataset.value = String(s.executable);
+  cell.textContent = verdict;
   const rows = [["robot", "robot", plan.robot], ["algorithm", "algorithm", plan.algorithm],
     ["samples", "samples", plan.samples.length]];
   // A figure the plan does not have (no orientation asked) is left out, not shown empty.
   for (const [field, label, get] of SUMMARY) {
-    const value = get(plan.summary);
+    const value = get(s);
     if (value != null) rows.push([field, label, value]);
   }
   for (const [field, label, value] of rows) {

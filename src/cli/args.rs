@@ -55,6 +55,10 @@ pub(crate) enum Command {
         /// sample interval.
         #[arg(long)]
         interval: Option<f64>,
+        /// Write the plan only when it is clean (no flagged sample, no warning, an
+        /// executable motion); otherwise print each reason and exit with status 3.
+        #[arg(long)]
+        strict: bool,
     },
     /// List the robots (built-in and `--robots-dir`) as JSON.
     Robots,

@@ -46,9 +46,28 @@ pub(crate) enum CliError {
     /// The server could not start or stopped with an error.
     #[error("{0}")]
     Serve(String),
+    /// The plan was made, but a robot cannot run its motion to the end.
+    #[error("{0}")]
+    NotExecutable(String),
+    /// `--strict` refused the plan.
+    #[error(transparent)]
+    Strict(ValidationError),
     /// A bug: something the library promises did not hold.
     #[error("internal error: {0}")]
     Internal(String),
+}
+
+impl CliError {
+    /// The exit status: 3 for a plan made but not fit to run (not executable, or
+    /// refused by `--strict`), 2 for a request or arguments that cannot be planned, 1
+    /// for the rest.
+    pub(crate) fn exit_code(&self) -> u8 {
+        match self {
+            CliError::NotExecutable(_) | CliError::Strict(_) => 3,
+            CliError::Invalid(_) | CliError::Usage(_) | CliError::Compare(_) => 2,
+            _ => 1,
+        }
+    }
 }
 
 fn io_error(path: impl std::fmt::Display) -> impl FnOnce(std::io::Error) -> CliError {
@@ -92,6 +111,7 @@ pub(crate) fn run(cli: Cli) -> Result<(), CliError> {
             summary,
             format,
             interval,
+            strict,
         } => {
             if interval.is_some() && format != PlanFormat::JointTrajectory {
                 return Err(CliError::Usage(
@@ -113,11 +133,14 @@ pub(crate) fn run(cli: Cli) -> Result<(), CliError> {
                     "the plan holds a non-finite number".into(),
                 ));
             }
+            if strict && let Some(refused) = traj.strict_refusal("--strict") {
+                return Err(CliError::Strict(refused));
+            }
             for w in traj.warnings() {
                 eprintln!("warning: {w}");
             }
             match format {
-                _ if summary => write_json(out, traj.summary()),
+                _ if summary => write_json(out, &traj.summary_body()),
                 PlanFormat::Json => write_json(out, &traj.body(None)),
                 PlanFormat::Csv => {
                     let mut bytes = Vec::new();
@@ -127,10 +150,20 @@ pub(crate) fn run(cli: Cli) -> Result<(), CliError> {
                 PlanFormat::JointTrajectory => {
                     let message = joint_trajectory(&traj, interval).map_err(|e| match e {
                         JointTrajectoryError::TooLong { .. } => CliError::Usage(e.to_string()),
+                        JointTrajectoryError::NotExecutable(_) => {
+                            CliError::NotExecutable(e.to_string())
+                        }
                         JointTrajectoryError::Fault(f) => CliError::Internal(f.to_string()),
                     })?;
                     write_json(out, &message)
                 }
+            }?;
+            match &traj.execution().not_executable {
+                Some(why) => Err(CliError::NotExecutable(format!(
+                    "the plan is not executable: {}",
+                    why.reason
+                ))),
+                None => Ok(()),
             }
         }
     }

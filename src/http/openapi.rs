@@ -280,6 +280,11 @@ const STREAM_422: (u16, &str) = (
     "A query parameter or Last-Event-ID is out of range (each is named, with its limit), or \
      the stream would pass the setpoint limit",
 );
+const NOT_EXECUTABLE: (u16, &str) = (
+    409,
+    "The plan is not executable (its summary's `not_executable` says from when and why): \
+     it is refused before the first setpoint",
+);
 const STREAM_503: (u16, &str) = (
     503,
     "Every stream slot is taken (with Retry-After), or the server is shutting down",
@@ -308,6 +313,7 @@ impl IntoResponses for StreamErrors {
             UNAUTHORIZED,
             (404, "No plan has this id, or it was evicted"),
             STREAM_406,
+            NOT_EXECUTABLE,
             STREAM_422,
             STREAM_503,
         ])
@@ -322,6 +328,7 @@ impl IntoResponses for WebSocketErrors {
             (400, "Not a WebSocket upgrade request"),
             UNAUTHORIZED,
             (404, "No plan has this id, or it was evicted"),
+            NOT_EXECUTABLE,
             STREAM_422,
             STREAM_503,
         ])
@@ -353,6 +360,7 @@ impl IntoResponses for JointTrajectoryErrors {
         problems(&[
             UNAUTHORIZED,
             (404, "No plan has this id, or it was evicted"),
+            NOT_EXECUTABLE,
             (
                 422,
                 "A query parameter is malformed or out of range, or the trajectory would hold too many points",

@@ -41,6 +41,9 @@ pub enum ProblemType {
     UriTooLong,
     /// 415: the body is not JSON by its `Content-Type`.
     UnsupportedMediaType,
+    /// 409: the plan's motion cannot be run to its end (its summary says from when and
+    /// why), so it is not streamed.
+    NotExecutable,
     /// 422: the request is well-formed but cannot be planned; `errors` lists each field.
     Validation,
     /// 431: the request's header fields are larger than the server reads.
@@ -63,7 +66,7 @@ pub enum ProblemType {
 
 impl ProblemType {
     /// Every kind, for the OpenAPI document.
-    pub const ALL: [ProblemType; 20] = [
+    pub const ALL: [ProblemType; 21] = [
         ProblemType::MalformedJson,
         ProblemType::BadBody,
         ProblemType::WebsocketRequired,
@@ -75,6 +78,7 @@ impl ProblemType {
         ProblemType::BodyTooLarge,
         ProblemType::UriTooLong,
         ProblemType::UnsupportedMediaType,
+        ProblemType::NotExecutable,
         ProblemType::Validation,
         ProblemType::HeadersTooLarge,
         ProblemType::Internal,
@@ -99,6 +103,7 @@ impl ProblemType {
             BodyTooLarge => StatusCode::PAYLOAD_TOO_LARGE,
             UriTooLong => StatusCode::URI_TOO_LONG,
             UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            NotExecutable => StatusCode::CONFLICT,
             Validation => StatusCode::UNPROCESSABLE_ENTITY,
             HeadersTooLarge => StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE,
             Internal => StatusCode::INTERNAL_SERVER_ERROR,
@@ -122,6 +127,7 @@ impl ProblemType {
             BodyTooLarge => "Body too large",
             UriTooLong => "Request target too long",
             UnsupportedMediaType => "Unsupported media type",
+            NotExecutable => "Plan not executable",
             Validation => "Invalid request",
             HeadersTooLarge => "Header fields too large",
             Internal => "Internal error",

@@ -11,7 +11,7 @@
 //! tip back to the base point-wise (a third of the arithmetic of composing frames), and
 //! takes its sines and cosines from [`sin_cos`], a branch-free fdlibm-style kernel.
 
-use super::{Lanes, MAX_JOINTS, sin_cos, sin_cos_x2};
+use super::{Lanes, MAX_JOINTS, Reach, sin_cos, sin_cos_x2};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use wide::f64x2;
 
@@ -173,6 +173,24 @@ impl DhChain {
     /// Number of joints.
     pub fn dof(&self) -> usize {
         self.links.len()
+    }
+
+    /// A ball every tip position lies in, whatever the joints: the first joint turns
+    /// about the base z axis, so the tip keeps its distance from the point the first
+    /// link's offset `d` reaches along it, and that distance is at most the first
+    /// link's length `a` plus each later link's `|(d, a)|` (turns keep lengths).
+    pub fn reach(&self) -> Reach {
+        let Some((first, rest)) = self.links.split_first() else {
+            return Reach {
+                center: Vector3::zeros(),
+                radius: 0.0,
+            };
+        };
+        let radius = first.a.abs() + rest.iter().map(|l| l.d.hypot(l.a)).sum::<f64>();
+        Reach {
+            center: Vector3::new(0.0, 0.0, first.d),
+            radius,
+        }
     }
 
     /// The joints that can move the tip: all but those of [`TipOnAxis`], base first.

@@ -63,6 +63,16 @@ fn assert_jacobian_matches_differences(chain: &Chain, q: &[f64]) {
     }
 }
 
+/// A ball that holds every position the tip can reach: a point farther than `radius`
+/// from `center` is out of reach whatever the joints (the converse does not hold).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reach {
+    /// Centre (m), in the base frame.
+    pub center: Vector3<f64>,
+    /// Radius (m); infinite for a chain with an unbounded slide.
+    pub radius: f64,
+}
+
 /// A robot's kinematic chain.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Chain {
@@ -78,6 +88,15 @@ impl Chain {
         match self {
             Chain::Dh(c) => c.dof(),
             Chain::Serial(c) => c.dof(),
+        }
+    }
+
+    /// The ball the tip stays in for joint values within `travel` (per joint, the largest
+    /// `|q|` its limits allow; read for prismatic joints only).
+    pub fn reach(&self, travel: &[f64]) -> Reach {
+        match self {
+            Chain::Dh(c) => c.reach(),
+            Chain::Serial(c) => c.reach(travel),
         }
     }
 

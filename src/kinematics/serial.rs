@@ -8,7 +8,7 @@
 //! routine to a 3×3 product and one sine/cosine pair per joint. Like [`super::DhChain`],
 //! the position maps the tip point back to the base, last joint first, without allocating.
 
-use super::{JointKind, MAX_JOINTS, sin_cos};
+use super::{JointKind, MAX_JOINTS, Reach, sin_cos};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 /// A rigid placement as a rotation matrix and a translation; matrices rather than
@@ -131,6 +131,31 @@ impl SerialChain {
     /// Number of joints.
     pub fn dof(&self) -> usize {
         self.segments.len()
+    }
+
+    /// A ball every tip position lies in for joint values within `travel` (per joint,
+    /// the largest `|q|` its limits allow; only a prismatic joint's is read): the tip
+    /// keeps its distance from the first joint's origin as it turns, and each later
+    /// placement, the tip's and each prismatic slide add at most their lengths to it.
+    pub fn reach(&self, travel: &[f64]) -> Reach {
+        let Some((first, rest)) = self.segments.split_first() else {
+            return Reach {
+                center: self.tip.t,
+                radius: 0.0,
+            };
+        };
+        let slides: f64 = self
+            .segments
+            .iter()
+            .zip(travel)
+            .filter(|(s, _)| s.motion == JointKind::Prismatic)
+            .map(|(_, t)| *t)
+            .sum();
+        let placements: f64 = rest.iter().map(|s| s.placement.t.norm()).sum();
+        Reach {
+            center: first.placement.t,
+            radius: placements + self.tip.t.norm() + slides,
+        }
     }
 
     /// End-effector position for joint values `q` (rad or m).

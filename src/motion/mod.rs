@@ -14,12 +14,22 @@
 //! time, so a stream, a resumed stream and a stored plan give the same numbers.
 
 mod piece;
+mod profile;
 mod quintic;
 
 pub use piece::Piece;
 pub(crate) use piece::Pieces;
 
 use crate::robot::JointRange;
+
+/// How far inside each position limit the motion is built (rad, or m for a prismatic
+/// joint). The motion is evaluated at times its checks never saw (a 1 ms stream's, a
+/// resumed one's), and a polynomial or a Ruckig profile evaluated there rounds
+/// differently from its extremes as computed: seen up to 5e-11 rad past a limit the
+/// samples touch. A margin many orders above that rounding, and far below anything a
+/// robot resolves, keeps every evaluation inside the limits that the last check holds
+/// exactly.
+pub const POSITION_MARGIN: f64 = 1e-7;
 
 /// What every piece of one plan's motion is held to.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -52,6 +62,36 @@ impl MotionSpec {
     /// Number of joints.
     pub fn dof(&self) -> usize {
         self.positions.len()
+    }
+
+    /// The range the motion keeps joint `i` in on a piece that starts at `from`: its
+    /// position limits less [`POSITION_MARGIN`] on each side, widened to take in `from`
+    /// (a start configuration on a limit).
+    pub fn inner_range(&self, i: usize, from: f64) -> JointRange {
+        self.shrunk(i, POSITION_MARGIN, from)
+    }
+
+    /// The range a piece starting at `from` aims joint `i` into: [`MotionSpec::inner_range`]
+    /// less another [`POSITION_MARGIN`], so that a profile braking onto an aim at its edge
+    /// has room for its own rounding before the range the motion keeps.
+    pub fn aim_range(&self, i: usize, from: f64) -> JointRange {
+        self.shrunk(i, 2.0 * POSITION_MARGIN, from)
+    }
+
+    /// Joint `i`'s limits less `margin` on each side (its middle when the range is
+    /// narrower), widened to take in `from`.
+    fn shrunk(&self, i: usize, margin: f64, from: f64) -> JointRange {
+        let range = self.positions[i];
+        let (lo, hi) = if range.max - range.min > 2.0 * margin {
+            (range.min + margin, range.max - margin)
+        } else {
+            let middle = 0.5 * (range.min + range.max);
+            (middle, middle)
+        };
+        JointRange {
+            min: lo.min(from),
+            max: hi.max(from),
+        }
     }
 
     /// Steps after the one into a piece's target whose velocity limits the state it ends
@@ -146,6 +186,7 @@ pub struct MotionBuilder {
     pieces: Pieces,
     states: Vec<State>,
     faults: u64,
+    first_fault: Option<f64>,
 }
 
 impl MotionBuilder {
@@ -157,6 +198,7 @@ impl MotionBuilder {
             pieces: Pieces::new(dof),
             states: Vec::new(),
             faults: 0,
+            first_fault: None,
         }
     }
 
@@ -174,6 +216,19 @@ impl MotionBuilder {
     /// defect; the last check before a setpoint leaves would refuse the motion there).
     pub fn faults(&self) -> u64 {
         self.faults
+    }
+
+    /// The start time of the first such piece (s).
+    pub fn first_fault(&self) -> Option<f64> {
+        self.first_fault
+    }
+
+    /// Counts `piece`, starting at `t0`, when it holds.
+    fn count(&mut self, t0: f64, piece: &Piece) {
+        if piece.is_hold() {
+            self.faults += 1;
+            self.first_fault.get_or_insert(t0);
+        }
     }
 
     /// Computes every state that the available samples allow.
@@ -199,8 +254,9 @@ impl MotionBuilder {
             let mut piece = self
                 .pieces
                 .sample_piece(&self.spec, src, k, &self.states[k]);
-            self.faults += u64::from(piece.is_hold());
-            observe(k as f64 * self.spec.sample_interval, &mut piece);
+            let t0 = k as f64 * self.spec.sample_interval;
+            self.count(t0, &piece);
+            observe(t0, &mut piece);
             let mut next = self.states[k].clone();
             piece.at(self.spec.sample_interval, &mut next);
             self.states.push(next);
@@ -211,7 +267,7 @@ impl MotionBuilder {
     pub fn stop(&mut self, src: &impl SampleSource) -> Option<Piece> {
         let last = self.states.get(self.spec.samples.checked_sub(1)?)?;
         let piece = self.pieces.stop_piece(&self.spec, src, last);
-        self.faults += u64::from(piece.is_hold());
+        self.count(self.spec.end(), &piece);
         Some(piece)
     }
 

@@ -17,8 +17,9 @@
 //! stop. The stop after the last sample is the shortest gentle quintic to rest
 //! (`Pieces::stop_piece`).
 
+use super::profile::{Profile, profile_peaks, profile_range};
 use super::quintic::Quintic;
-use super::{MotionSpec, SampleSource, State};
+use super::{MotionSpec, POSITION_MARGIN, SampleSource, State};
 use rsruckig::prelude::{
     ControlInterface, DataArrayOrVec, InputParameter, Ruckig, RuckigResult, Synchronization,
     ThrowErrorHandler, Trajectory,
@@ -44,32 +45,6 @@ const STOP_SHARE: f64 = 0.5;
 /// A finite stand-in for an unbounded position limit (a continuous joint).
 const UNBOUNDED: f64 = 1e9;
 
-/// Per joint, the largest |acceleration| and |jerk| anywhere on a Ruckig profile (its
-/// phases are of constant jerk, so acceleration peaks at phase boundaries).
-fn profile_peaks(traj: &Trajectory<0>, dof: usize) -> Vec<(f64, f64)> {
-    let section = &traj.get_profiles()[0];
-    (0..dof)
-        .map(|i| {
-            let p = &section[i];
-            let mut a_max = p.a.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-            let mut j_max = (0..7)
-                .filter(|&n| p.t[n] > 0.0)
-                .fold(0.0f64, |m, n| m.max(p.j[n].abs()));
-            for b in [&p.brake, &p.accel] {
-                if b.duration > 0.0 {
-                    for n in 0..2 {
-                        a_max = a_max.max(b.a[n].abs());
-                        if b.t[n] > 0.0 {
-                            j_max = j_max.max(b.j[n].abs());
-                        }
-                    }
-                }
-            }
-            (a_max, j_max)
-        })
-        .collect()
-}
-
 /// The shape of a piece.
 #[derive(Debug)]
 enum Shape {
@@ -80,33 +55,6 @@ enum Shape {
     Profile(Profile),
     /// No profile could be found: the start state, held (a defect).
     Hold(State),
-}
-
-/// Ruckig's profile, and the buffers it is read into (only this shape needs them).
-#[derive(Debug)]
-struct Profile {
-    trajectory: Trajectory<0>,
-    q: DataArrayOrVec<f64, 0>,
-    v: DataArrayOrVec<f64, 0>,
-    a: DataArrayOrVec<f64, 0>,
-}
-
-impl Profile {
-    /// The state at `t` into `q`, and into `v` and `a` when `full`.
-    fn read(&mut self, t: f64, full: bool) {
-        let Profile {
-            trajectory,
-            q,
-            v,
-            a,
-        } = self;
-        let (mut v, mut a) = if full {
-            (Some(v), Some(a))
-        } else {
-            (None, None)
-        };
-        trajectory.at_time(t, &mut Some(q), &mut v, &mut a, &mut None, &mut None);
-    }
 }
 
 /// A piece, evaluated over `[0, span]`; its shape moves over `[0, settle]` and holds its
@@ -219,6 +167,13 @@ pub(crate) struct Pieces {
     /// Per joint, the acceleration and jerk limits of the prepared calculation: what a
     /// profile must keep, whatever limits Ruckig itself was given.
     limits: Vec<(f64, f64)>,
+    /// The prepared calculation's position limits: those a profile toward a target
+    /// keeps ([`MotionSpec::aim_range`]), and the wider ones a profile to rest may use
+    /// ([`MotionSpec::inner_range`]). A profile toward a target may brake onto the
+    /// edge of its range; the state it leaves must still find a stop within the next
+    /// piece's, whatever the rounding.
+    toward_positions: [DataArrayOrVec<f64, 0>; 2],
+    rest_positions: [DataArrayOrVec<f64, 0>; 2],
     dof: usize,
 }
 
@@ -242,6 +197,8 @@ impl Pieces {
             otg: Ruckig::new(Some(dof), 0.001),
             input: InputParameter::new(Some(dof)),
             limits: vec![(0.0, 0.0); dof],
+            toward_positions: std::array::from_fn(|_| DataArrayOrVec::new(Some(dof), 0.0)),
+            rest_positions: std::array::from_fn(|_| DataArrayOrVec::new(Some(dof), 0.0)),
             dof,
         }
     }
@@ -249,8 +206,6 @@ impl Pieces {
     /// Sets the limits and the start of the next calculation.
     fn prepare(&mut self, spec: &MotionSpec, from: &State, max_velocity: &[f64]) {
         let inp = &mut self.input;
-        let mut lo = DataArrayOrVec::new(Some(self.dof), 0.0);
-        let mut hi = DataArrayOrVec::new(Some(self.dof), 0.0);
         for i in 0..self.dof {
             inp.current_position[i] = from.q[i];
             inp.current_velocity[i] = from.v[i];
@@ -259,15 +214,36 @@ impl Pieces {
             inp.max_acceleration[i] = spec.acceleration[i] * (1.0 - MARGIN);
             inp.max_jerk[i] = spec.jerk[i] * (1.0 - MARGIN);
             self.limits[i] = (inp.max_acceleration[i], inp.max_jerk[i]);
-            lo[i] = spec.positions[i].min.max(-UNBOUNDED);
-            hi[i] = spec.positions[i].max.min(UNBOUNDED);
+            let ranges = [
+                (&mut self.toward_positions, spec.aim_range(i, from.q[i])),
+                (&mut self.rest_positions, spec.inner_range(i, from.q[i])),
+            ];
+            for ([lo, hi], range) in ranges {
+                lo[i] = range.min.max(-UNBOUNDED);
+                hi[i] = range.max.min(UNBOUNDED);
+            }
         }
-        inp.min_position = Some(lo);
-        inp.max_position = Some(hi);
     }
 
-    /// A profile toward `aim` (position interface) taking at least `duration`.
+    /// Gives Ruckig the prepared position limits of a profile to rest, or of one
+    /// toward a target.
+    fn give_positions(&mut self, to_rest: bool) {
+        let [lo, hi] = if to_rest {
+            &self.rest_positions
+        } else {
+            &self.toward_positions
+        };
+        self.input.min_position = Some(lo.clone());
+        self.input.max_position = Some(hi.clone());
+    }
+
+    /// A profile toward `aim` (position interface) taking at least `duration`. It is
+    /// given a [`MARGIN`] less of the acceleration and jerk limits than a profile to
+    /// rest is, so that whatever state it leaves (braking hard toward a position limit,
+    /// say) a stop from there is at least as strong as the braking that led to it.
     fn toward(&mut self, aim: &Aim, duration: f64) -> Option<Trajectory<0>> {
+        self.give_positions(false);
+        self.give_limits(1.0 - MARGIN);
         let inp = &mut self.input;
         inp.control_interface = ControlInterface::Position;
         inp.minimum_duration = Some(duration);
@@ -284,6 +260,7 @@ impl Pieces {
     /// start: a joint's jerk 13% over), it is asked again as [`REST_RETRY`] lists: a
     /// gentler stop, checked against the real limits all the same.
     fn rest_profile(&mut self, within: f64) -> Option<Trajectory<0>> {
+        self.give_positions(true);
         let inp = &mut self.input;
         inp.control_interface = ControlInterface::Velocity;
         inp.minimum_duration = None;
@@ -324,7 +301,19 @@ impl Pieces {
                     .all(|((a, j), &(a_max, j_max))| {
                         a <= a_max * (1.0 + MARGIN / 2.0) && j <= j_max * (1.0 + MARGIN / 2.0)
                     });
-                within.then_some(traj)
+                // The position limits Ruckig was given are at least a POSITION_MARGIN
+                // inside the real ones; half of it absorbs the phases' rounding.
+                let (lo, hi) = (&self.input.min_position, &self.input.max_position);
+                let inside = |i: usize, (min, max): (f64, f64)| {
+                    let slack = POSITION_MARGIN / 2.0;
+                    lo.as_ref().is_none_or(|lo| min >= lo[i] - slack)
+                        && hi.as_ref().is_none_or(|hi| max <= hi[i] + slack)
+                };
+                let kept = profile_range(&traj, self.dof)
+                    .into_iter()
+                    .enumerate()
+                    .all(|(i, r)| inside(i, r));
+                (within && kept).then_some(traj)
             }
             _ => None,
         }
@@ -352,7 +341,12 @@ impl Pieces {
             })
             .collect();
         let mut aim = Aim {
-            q: q1.to_vec(),
+            q: (0..self.dof)
+                .map(|i| {
+                    let range = spec.aim_range(i, from.q[i]);
+                    q1[i].clamp(range.min, range.max)
+                })
+                .collect(),
             v: vec![0.0; self.dof],
             a: vec![0.0; self.dof],
         };
@@ -369,12 +363,27 @@ impl Pieces {
                 spec.acceleration[i] * (1.0 - MARGIN),
                 spec.jerk[i] * (1.0 - MARGIN),
             );
-            let v = v.clamp(-vmax, vmax);
+            let mut v = v.clamp(-vmax, vmax);
             let mut a = a.clamp(-amax, amax);
             // The velocity the target reaches once its acceleration is brought to zero
             // must be inside the limit too, or no profile can end there.
             if (v + a * a.abs() / (2.0 * jmax)).abs() > vmax {
                 a = 0.0;
+            }
+            // And the target must leave room to stop before the position limit it moves
+            // toward: a state that cannot is one no later piece can leave.
+            let range = spec.aim_range(i, from.q[i]);
+            let room = if v >= 0.0 {
+                range.max - aim.q[i]
+            } else {
+                aim.q[i] - range.min
+            };
+            let (speed, toward) = (v.abs(), a * v.signum());
+            if stopping_distance(speed, toward, amax, jmax) > room {
+                a = if toward > 0.0 { 0.0 } else { a };
+                if stopping_distance(speed, 0.0, amax, jmax) > room {
+                    v = v.signum() * stopping_speed(room, amax, jmax);
+                }
             }
             aim.v[i] = v;
             aim.a[i] = a;
@@ -453,6 +462,24 @@ impl Pieces {
     }
 }
 
+/// An upper bound on how far a joint moving at `speed` with acceleration `toward` (both
+/// in its direction of motion) travels before it can be at rest, braking at `amax` with
+/// its jerk held to `jmax`: first its acceleration brought to zero (when it pushes
+/// on), then built to `-amax`, at the speed reached, then the braking itself.
+fn stopping_distance(speed: f64, toward: f64, amax: f64, jmax: f64) -> f64 {
+    let push = toward.max(0.0);
+    let unpushed = push / jmax;
+    let peak = speed + push * push / (2.0 * jmax);
+    peak * unpushed + peak * amax / jmax + peak * peak / (2.0 * amax)
+}
+
+/// The largest speed from which [`stopping_distance`] (without acceleration) is at most
+/// `room`: the positive root of `v²/(2A) + v·A/J = room`.
+fn stopping_speed(room: f64, amax: f64, jmax: f64) -> f64 {
+    let ramp = amax * amax / jmax;
+    (ramp * ramp + 2.0 * amax * room.max(0.0)).sqrt() - ramp
+}
+
 /// The quintic of every joint from `from` to `aim` in `ts`, if each keeps its position
 /// range, `max_velocity`, and `share` of its acceleration and jerk limits (less the
 /// margin) over the whole piece: the [`Shape::Smooth`] of them and their peaks.
@@ -492,7 +519,7 @@ fn smooth(
         }
         // The positions stay within `speed · ts` of both ends; only near a position
         // limit are the exact extremes needed.
-        let range = spec.positions[i];
+        let range = spec.inner_range(i, from.q[i]);
         let (near, far) = (from.q[i].min(aim.q[i]), from.q[i].max(aim.q[i]));
         let inside = near - speed * ts >= range.min && far + speed * ts <= range.max;
         let fits = inside || {
@@ -506,4 +533,24 @@ fn smooth(
         peaks.push((acceleration, jerk));
     }
     Some(Shape::Smooth(quintics, peaks))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_stopping_speed_is_the_one_whose_stop_fills_the_room() {
+        for (room, a, j) in [(0.0, 8.57, 4284.0), (0.03, 15.7, 7859.0), (1.2, 0.8, 40.0)] {
+            let v = stopping_speed(room, a, j);
+            assert!(v >= 0.0);
+            assert!((stopping_distance(v, 0.0, a, j) - room).abs() <= 1e-12 * (1.0 + room));
+        }
+        // Accelerating on toward the limit needs more room than coasting.
+        assert!(stopping_distance(1.0, 2.0, 8.0, 40.0) > stopping_distance(1.0, 0.0, 8.0, 40.0));
+        // The bound holds a real jerk-limited stop, a = 0 → −A → 0 (distance
+        // v²/(2A) + v·A/(2J) when A is reached).
+        let (v, a, j) = (1.0, 8.0, 40.0);
+        assert!(stopping_distance(v, 0.0, a, j) >= v * v / (2.0 * a) + v * a / (2.0 * j));
+    }
 }

@@ -10,7 +10,7 @@
 
 use crate::motion::{MotionSpec, Piece, State};
 use crate::task::Task;
-use crate::trajectory::MotionFigures;
+use crate::trajectory::{MotionFigures, PATH_TOLERANCE, Trajectory};
 
 /// The sampling of the path deviation (s): what a 1 kHz gateway sees.
 pub(crate) const DEVIATION_STEP: f64 = 1e-3;
@@ -40,8 +40,9 @@ impl<'a> Figures<'a> {
         }
     }
 
-    /// Takes in the piece that starts at `t0`.
-    pub(crate) fn observe(&mut self, t0: f64, piece: &mut Piece) {
+    /// Takes in the piece that starts at `t0`, of the plan whose samples so far are
+    /// `traj`'s (their errors tell how far the plan itself is from the path).
+    pub(crate) fn observe(&mut self, t0: f64, piece: &mut Piece, traj: &Trajectory) {
         for (i, &(a, j)) in piece.peaks().iter().enumerate() {
             let f = &mut self.figures;
             f.max_acceleration_ratio = f.max_acceleration_ratio.max(a / self.spec.acceleration[i]);
@@ -62,7 +63,7 @@ impl<'a> Figures<'a> {
             let tips = chain.position_pair(a, b);
             let targets = self.task.targets_at(times);
             for ((t, tip), target) in times.into_iter().zip(tips).zip(targets).take(count) {
-                self.record(t, (tip - target).norm());
+                self.record(t, (tip - target).norm(), traj);
             }
         }
     }
@@ -72,10 +73,24 @@ impl<'a> Figures<'a> {
         (self.next + ahead) as f64 * self.step
     }
 
-    /// Takes in the tip's distance from the target at the next point, time `t`.
-    fn record(&mut self, t: f64, deviation: f64) {
+    /// Takes in the tip's distance from the target at the next point, time `t`. The
+    /// motion leaves the path when it is [`PATH_TOLERANCE`] further from it than the
+    /// plan's own samples on either side are (a flagged sample's error is the plan's,
+    /// and reported as such).
+    fn record(&mut self, t: f64, deviation: f64, traj: &Trajectory) {
+        let last = traj.len().saturating_sub(1);
+        let k = ((t / self.spec.sample_interval).floor().max(0.0) as usize).min(last);
+        let own = traj.error(k).max(traj.error((k + 1).min(last)));
         let f = &mut self.figures;
         f.path_deviation = f.path_deviation.max(deviation);
+        if deviation > own + PATH_TOLERANCE {
+            let crossed = if t <= self.spec.end() {
+                &mut f.left_path
+            } else {
+                &mut f.overshoot
+            };
+            crossed.get_or_insert((t, deviation));
+        }
         if t >= self.task.steady_state_from && t <= self.spec.end() {
             f.steady_path_deviation = f.steady_path_deviation.max(deviation);
         }
@@ -83,9 +98,15 @@ impl<'a> Figures<'a> {
     }
 
     /// The motion at rest at `state` after its last piece.
-    pub(crate) fn observe_rest(&mut self, state: &State) {
+    pub(crate) fn observe_rest(&mut self, state: &State, traj: &Trajectory) {
         let chain = self.task.robot.chain();
         let deviation = (chain.position(&state.q) - self.task.target_at(self.spec.end())).norm();
         self.figures.path_deviation = self.figures.path_deviation.max(deviation);
+        let own = traj.len().checked_sub(1).map_or(0.0, |k| traj.error(k));
+        if deviation > own + PATH_TOLERANCE {
+            let f = &mut self.figures;
+            f.overshoot
+                .get_or_insert((self.spec.rest_from(), deviation));
+        }
     }
 }

@@ -18,7 +18,7 @@ use crate::kinematics::OrientationGoal;
 use crate::motion::MotionBuilder;
 use crate::solve::Objective;
 use crate::task::Task;
-use crate::trajectory::{Counters, Header, Trajectory};
+use crate::trajectory::{Counters, Execution, Header, Trajectory};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -170,19 +170,23 @@ pub fn plan_with(
         tip = reached.position;
         if (k + 1) % MOTION_BATCH == 0 {
             let motion_started = Instant::now();
-            motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece));
+            motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece, &traj));
             motion_time += motion_started.elapsed();
         }
     }
     let motion_started = Instant::now();
-    motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece));
+    motion.advance_with(&traj, &mut |t0, piece| figures.observe(t0, piece, &traj));
     if let Some(mut stop) = motion.stop(&traj) {
-        figures.observe(spec.end(), &mut stop);
+        figures.observe(spec.end(), &mut stop, &traj);
         let mut rest = motion.states()[traj.len() - 1].clone();
         stop.at(spec.stop, &mut rest);
-        figures.observe_rest(&rest);
+        figures.observe_rest(&rest, &traj);
     }
     let faults = motion.faults();
+    traj.set_execution(Execution::judge(
+        motion.first_fault(),
+        figures.figures.left_path,
+    ));
     traj.set_states(motion.into_states());
     counters.motion_ms = (motion_time + motion_started.elapsed()).as_secs_f64() * 1e3;
     counters.solve_ms = started.elapsed().as_secs_f64() * 1e3 - counters.motion_ms;
@@ -193,12 +197,24 @@ pub fn plan_with(
              the velocity and position limits were kept, and the executable motion follows within every limit"
         ));
     }
-    if faults > 0 {
+    if let Some((t, deviation)) = figures.figures.overshoot {
         traj.add_warning(format!(
-            "{faults} pieces of the executable motion found no profile within the limits; streams of this plan stop there"
+            "the path ends at speed: the stop after it runs past its end, {deviation:.4} m from it at t = {t} s \
+             (under the rest_to_rest time law the path ends at rest)"
         ));
     }
-    for w in robot.warnings() {
+    if let Some(why) = &traj.execution().not_executable {
+        let holds = match faults {
+            0 => String::new(),
+            n => format!(" ({n} pieces of the motion found no profile within the limits)"),
+        };
+        let warning = format!(
+            "the plan is not executable: {}{holds}; streams and joint_trajectory refuse it",
+            why.reason
+        );
+        traj.add_warning(warning);
+    }
+    for w in robot.warnings().iter().chain(&task.warnings) {
         traj.add_warning(w.clone());
     }
     if task.orientation().is_some() {

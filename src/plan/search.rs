@@ -19,14 +19,15 @@
 //! null space and keep the first order.
 //!
 //! A rest-to-rest plan's samples must also be smooth to the third difference (the box
-//! holds them to shares of the acceleration and jerk limits), and a searcher's own
-//! scatter inside the error band, sample after sample, is noise of the size of the band:
-//! at 4 ms, 1e-5 m of it asks for thousands of rad/s³. So there the search starts from
-//! the prediction always, takes it as it is when it is already inside the band, and
-//! otherwise, once a round reaches the band, moves the point it found back towards the
-//! prediction as far as the band allows (bisection on the segment between them, which
-//! stays in the box). Each sample then differs from the smooth prediction only by what
-//! the band demands.
+//! holds them to shares of the acceleration and jerk limits). There the search starts
+//! from the prediction always and aims well inside the bands, at [`AIM_SHARE`] of them:
+//! the prediction is taken as it is when it is already there, and otherwise the solver
+//! runs until it is, or for at most [`POLISH_ROUNDS`] rounds once inside the bands. A
+//! sample near its target follows the target's own smooth motion. Taking any point
+//! inside the bands instead (the prediction until it leaves them, then a point on
+//! their edge) corrects only once the error has reached the band's edge: with a box
+//! whose jerk bound shrinks as `Ts³`, that dead band lets the samples fall behind faster
+//! than the box lets them catch up, and at a gateway's 4 ms they lose the path.
 
 use super::PlanError;
 use crate::solve::{Budget, Objective, SampleSolver, TaskSpace};
@@ -40,9 +41,11 @@ const REPAIR_ROUNDS: u32 = 4;
 /// Halvings of a redundancy step that could not be brought back.
 const REDUNDANCY_HALVINGS: u32 = 3;
 
-/// How far past the band's edge the way back stops, as a share of the way: rounding
-/// and the quadratic's own error must not leave the point outside the band.
-const BACK_MARGIN: f64 = 0.02;
+/// The share of the bands a rest-to-rest plan's search aims into.
+const AIM_SHARE: f64 = 0.1;
+/// Rounds a rest-to-rest plan's search may spend inside the bands on its way to
+/// [`AIM_SHARE`] of them, before it takes the best point it has.
+const POLISH_ROUNDS: u32 = 8;
 
 /// One joint's constant-velocity prediction `2θ_k − θ_{k−1}`.
 fn first_order(theta: f64, previous: f64) -> f64 {
@@ -96,24 +99,6 @@ fn second_order_predicted_better(theta: &[f64], earlier: &[&[f64]]) -> bool {
     second_error < first_error
 }
 
-/// The smallest root in (0, 1] of `a·u² + b·u + c` (with `c > 0`).
-fn smallest_root(a: f64, b: f64, c: f64) -> Option<f64> {
-    let roots = if a.abs() < 1e-300 {
-        [-c / b, f64::NAN]
-    } else {
-        let disc = b * b - 4.0 * a * c;
-        if disc < 0.0 {
-            return None;
-        }
-        let h = -0.5 * (b + disc.sqrt().copysign(b));
-        [h / a, c / h]
-    };
-    roots
-        .into_iter()
-        .filter(|u| *u > 0.0 && *u <= 1.0)
-        .min_by(f64::total_cmp)
-}
-
 /// The outcome of one sample's search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Found {
@@ -145,7 +130,6 @@ pub(crate) struct Search<'a> {
     smooth: bool,
     bands: Bands,
     best: Vec<f64>,
-    start: Vec<f64>,
     null: NullSpace,
 }
 
@@ -159,6 +143,9 @@ struct Bands {
     orientation: f64,
     sure: f64,
     never: f64,
+    /// What a rest-to-rest plan's search aims at: [`AIM_SHARE`] of the bands, in the
+    /// fitness's terms.
+    aim: f64,
 }
 
 impl Bands {
@@ -178,6 +165,7 @@ impl Bands {
             orientation,
             sure,
             never,
+            aim: AIM_SHARE * AIM_SHARE * sure,
         }
     }
 
@@ -233,7 +221,6 @@ impl<'a> Search<'a> {
             smooth: task.law().bounds_sample_acceleration(),
             bands: Bands::of(task),
             best: vec![0.0; dof],
-            start: vec![0.0; dof],
             null: NullSpace {
                 space: TaskSpace::new(dof),
                 step: vec![0.0; dof],
@@ -310,9 +297,7 @@ impl<'a> Search<'a> {
                 current.copy_from_slice(&self.best);
             }
         }
-        self.start.copy_from_slice(current);
-        let start_fitness = fitness;
-        if self.smooth && self.bands.hold(objective, current, fitness) {
+        if self.smooth && fitness <= self.bands.aim {
             return Ok(Found { fitness, rounds: 0 });
         }
         let accept = &self.task.accept;
@@ -320,6 +305,7 @@ impl<'a> Search<'a> {
         // The clock is read only for a time budget (a read per sample was 3% of a DLS
         // plan).
         let started = matches!(accept.budget, Some(Budget::Time(_))).then(Instant::now);
+        let mut polished = 0;
         for attempt in 0..accept.max_rounds {
             // Also between rounds: one sample of a large population can take seconds.
             if attempt > 0 && cancel.load(Ordering::Relaxed) {
@@ -333,6 +319,13 @@ impl<'a> Search<'a> {
             current.copy_from_slice(&self.best);
             found.fitness = f;
             let done = match accept.budget {
+                None if self.smooth => {
+                    let within = self.bands.hold(objective, current, f);
+                    polished += u32::from(within);
+                    f <= self.bands.aim
+                        || polished > POLISH_ROUNDS
+                        || (!within && self.bands.accepts(objective, current, f, previous_score))
+                }
                 None => self.bands.accepts(objective, current, f, previous_score),
                 Some(Budget::Evaluations(n)) => objective.evaluations() >= n,
                 Some(Budget::Time(t)) => started.is_some_and(|s| s.elapsed() >= t),
@@ -340,11 +333,6 @@ impl<'a> Search<'a> {
             if done || (!improved && self.solver.is_deterministic()) {
                 break;
             }
-        }
-        // The start is outside the bands here (a smooth search returned above otherwise).
-        if self.smooth && self.bands.hold(objective, current, found.fitness) {
-            found.fitness =
-                self.back_towards_start(objective, current, (start_fitness, found.fitness));
         }
         Ok(found)
     }
@@ -393,46 +381,6 @@ impl<'a> Search<'a> {
             scale *= 0.5;
         }
         fitness
-    }
-
-    /// Moves `current` (inside the band) back towards the start (outside it) as far as
-    /// the band allows; returns its fitness. `fitness` holds those of the start and of
-    /// `current`. The fitness along the segment is the squared distance of a point that
-    /// moves almost on a line, so nearly a quadratic in the fraction `u` of the way: one
-    /// more evaluation halfway fixes the quadratic, whose crossing of the band is taken
-    /// when its evaluation confirms it, else the next of a few points closer to `current`.
-    fn back_towards_start(
-        &mut self,
-        objective: &mut Objective<'_>,
-        current: &mut [f64],
-        (f0, f1): (f64, f64),
-    ) -> f64 {
-        let band2 = self.bands.sure;
-        let between = |start: &[f64], found: &[f64], u: f64, out: &mut [f64]| {
-            for ((o, &s), &f) in out.iter_mut().zip(start).zip(found) {
-                *o = s + u * (f - s);
-            }
-        };
-        between(&self.start, current, 0.5, &mut self.best);
-        let fm = objective.fitness(&self.best);
-        // f(u) = f0 + b·u + a·u² through (0, f0), (½, fm), (1, f1).
-        let (a, b) = (2.0 * f0 - 4.0 * fm + 2.0 * f1, -3.0 * f0 + 4.0 * fm - f1);
-        let crossing = smallest_root(a, b, f0 - band2).unwrap_or(1.0);
-        let mut candidates = [crossing * (1.0 + BACK_MARGIN), 0.0, 0.0];
-        candidates[1] = 0.5 * (candidates[0] + 1.0);
-        candidates[2] = if fm <= band2 { 0.5 } else { 1.0 };
-        for u in candidates {
-            if u >= 1.0 {
-                break;
-            }
-            between(&self.start, current, u, &mut self.best);
-            let f = objective.fitness(&self.best);
-            if f <= band2 {
-                current.copy_from_slice(&self.best);
-                return f;
-            }
-        }
-        f1
     }
 }
 

@@ -12,6 +12,10 @@ const SLACK: f64 = 1e-9;
 /// the rounding of both.
 const JERK_SLACK: f64 = 1e-6;
 
+/// Absolute slack of the consistency checks, per unit of the position (or velocity)
+/// compared: the last rounding of a difference of two nearly equal numbers.
+const CONSISTENCY_SLACK: f64 = 1e-12;
+
 /// A setpoint that failed the last check: it was not sent.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("setpoint {seq} failed the last check: {detail}")]
@@ -23,8 +27,14 @@ pub struct Fault {
 }
 
 /// The last check: finite; inside the position limits; within the velocity limit in
-/// force, the acceleration limit and, against the previous setpoint, the jerk limit; and
-/// a step from the previous setpoint within what the velocity limit allows over it.
+/// force, the acceleration limit and, against the previous setpoint, the jerk limit; a
+/// step from the previous setpoint within what the velocity limit allows over it; and
+/// positions, velocities and accelerations that are one motion: across the step, the
+/// change in position is what the two velocities integrate to, and the change in
+/// velocity what the two accelerations do, to within what the jerk limit lets the
+/// motion curve between them. A gateway that interpolates or feeds velocities forward
+/// gets no setpoint whose numbers contradict each other (a motion frozen in place while
+/// its velocities say it moves).
 #[derive(Debug, Clone)]
 pub struct Guard {
     spec: MotionSpec,
@@ -99,6 +109,28 @@ impl Guard {
             if dt > 0.0 && jerk > j_max * (1.0 + JERK_SLACK) {
                 return fault(format!(
                     "setpoint {seq}: joint {joint}'s acceleration changes at {jerk} per second; its jerk limit is {j_max}"
+                ));
+            }
+            // The trapezoid rule's error over the step: at most dt³/12 times the largest
+            // second derivative of what it integrates (the velocity's: the jerk), and,
+            // for the accelerations, whose derivative is the jerk, dt²/4 times it.
+            let (v0, a0) = (prev.velocities[i], prev.accelerations[i]);
+            let moved = q - prev.joints[i];
+            let integrated = 0.5 * (v0 + v) * dt;
+            let tolerance = j_max * dt.powi(3) / 12.0 * (1.0 + JERK_SLACK)
+                + CONSISTENCY_SLACK * (1.0 + q.abs());
+            if (moved - integrated).abs() > tolerance {
+                return fault(format!(
+                    "setpoint {seq}: joint {joint} moves {moved} in {dt} s, but its velocities ({v0}, {v}) integrate to {integrated}"
+                ));
+            }
+            let sped = v - v0;
+            let integrated = 0.5 * (a0 + a) * dt;
+            let tolerance =
+                j_max * dt * dt / 4.0 * (1.0 + JERK_SLACK) + CONSISTENCY_SLACK * (1.0 + v.abs());
+            if (sped - integrated).abs() > tolerance {
+                return fault(format!(
+                    "setpoint {seq}: joint {joint}'s velocity changes by {sped} in {dt} s, but its accelerations ({a0}, {a}) integrate to {integrated}"
                 ));
             }
         }

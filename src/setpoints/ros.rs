@@ -8,6 +8,7 @@
 
 use super::{Cursor, Fault, Grid, Guard};
 use crate::Trajectory;
+use crate::trajectory::NotExecutable;
 use serde::Serialize;
 
 /// Most points one trajectory holds: about 200 s at 1 ms, and some 90 MB of JSON for a
@@ -86,6 +87,9 @@ pub enum JointTrajectoryError {
         /// The points it would take.
         points: u64,
     },
+    /// The plan is not executable: no point is made.
+    #[error("the plan is not executable: {}", .0.reason)]
+    NotExecutable(NotExecutable),
     /// A point failed the last check (a defect; nothing is returned).
     #[error("{0}")]
     Fault(#[from] Fault),
@@ -97,6 +101,9 @@ pub fn joint_trajectory(
     traj: &Trajectory,
     interval: Option<f64>,
 ) -> Result<JointTrajectory, JointTrajectoryError> {
+    if let Some(why) = &traj.execution().not_executable {
+        return Err(JointTrajectoryError::NotExecutable(why.clone()));
+    }
     let spec = traj.motion();
     let interval = interval.unwrap_or(spec.sample_interval);
     let grid = Grid::new(spec, interval);

@@ -8,6 +8,7 @@
 //! its own file. This file ties them together.
 
 mod dynamics;
+mod feasibility;
 mod orientation;
 mod path;
 mod request;
@@ -57,6 +58,8 @@ pub struct Task {
     pub(crate) dynamics: Dynamics,
     pub(crate) orientation: Option<Orientation>,
     pub(crate) redundancy: Option<Redundancy>,
+    /// What the request's values suggest the user check (a likely slip of units).
+    pub(crate) warnings: Vec<String>,
 }
 
 impl Task {
@@ -310,7 +313,7 @@ impl PlanRequest {
         let seed = common
             .seed
             .unwrap_or_else(|| rand::rng().random_range(0..=MAX_DRAWN_SEED));
-        Ok(Task {
+        let mut task = Task {
             robot,
             path,
             sample_interval: timing.sample_interval,
@@ -327,7 +330,14 @@ impl PlanRequest {
             dynamics,
             orientation,
             redundancy,
-        })
+            warnings: Vec::new(),
+        };
+        // What needs the whole task is checked once every field is valid.
+        let mut p = Problems::default();
+        feasibility::check(&mut p, &task, self.initial_joints.is_some());
+        p.finish()?;
+        task.warnings = feasibility::unit_warnings(&task);
+        Ok(task)
     }
 }
 

@@ -13,15 +13,17 @@
 //! `stored.rs` the plan store's encoding.
 
 mod csv;
+mod execution;
 mod stored;
 mod stored_v1;
 mod summary;
 mod wire;
 
+pub use execution::{Execution, NotExecutable, PATH_TOLERANCE};
 pub use stored::{STORED_FORMAT, StoredError};
 pub(crate) use summary::{Counters, MotionFigures};
 pub use summary::{OrientationErrors, SteadyState, Summary};
-pub use wire::{JointSampleBody, MotionBody, PlanBody, SampleBody};
+pub use wire::{JointSampleBody, MotionBody, PlanBody, SampleBody, SummaryBody};
 
 use crate::motion::{MotionSpec, SampleSource, State};
 use crate::robot::{JointRange, Unit};
@@ -60,6 +62,10 @@ pub struct Trajectory {
     orientation_band: Option<f64>,
     summary: Summary,
     warnings: Vec<String>,
+    /// Whether the motion can be run to its end; the store keeps it after the fields
+    /// above (`stored.rs`).
+    #[serde(skip)]
+    execution: Execution,
 }
 
 /// What the plan loop knows when it starts.
@@ -104,6 +110,7 @@ impl Trajectory {
             orientation_band: None,
             summary: Summary::default(),
             warnings: Vec::new(),
+            execution: Execution::EXECUTABLE,
         }
     }
 
@@ -259,6 +266,16 @@ impl Trajectory {
     /// Warnings for the user (e.g. flagged samples).
     pub fn warnings(&self) -> &[String] {
         &self.warnings
+    }
+
+    /// Whether the motion can be run to its end, and if not, from when and why.
+    pub fn execution(&self) -> &Execution {
+        &self.execution
+    }
+
+    /// Sets the verdict on the motion.
+    pub(crate) fn set_execution(&mut self, execution: Execution) {
+        self.execution = execution;
     }
 
     /// Adds a warning for the user (e.g. from a layer that could not store the plan).

@@ -2,19 +2,22 @@
 //! binary form (a 151-sample 7-joint plan is about 40 kB), behind a format number so that
 //! a later encoding can still read what an earlier one wrote.
 
-use super::Trajectory;
+use super::{Execution, Trajectory};
 
-/// The encoding this build writes: format 2, postcard of [`Trajectory`]'s fields. It also
-/// reads format 1, which had no orientation columns (`stored_v1.rs`).
-pub const STORED_FORMAT: u32 = 2;
-/// The earlier encoding this build still reads.
+/// The encoding this build writes: format 3, postcard of [`Trajectory`]'s fields and
+/// then its [`Execution`]. It also reads format 2 (the same fields, no verdict) and
+/// format 1, which had no orientation columns either (`stored_v1.rs`); their verdict is
+/// found again by making their motion's pieces as a stream would.
+pub const STORED_FORMAT: u32 = 3;
+/// The earlier encodings this build still reads.
 const FORMAT_1: u32 = 1;
+const FORMAT_2: u32 = 2;
 
 /// Why stored bytes are not a trajectory.
 #[derive(Debug, thiserror::Error)]
 pub enum StoredError {
     /// Written by another build's encoding.
-    #[error("stored plan format {0} is not one this build reads (it reads 1 and {STORED_FORMAT})")]
+    #[error("stored plan format {0} is not one this build reads (it reads 1 to {STORED_FORMAT})")]
     Format(u32),
     /// Not postcard of a trajectory (truncated or damaged).
     #[error("stored plan does not decode: {0}")]
@@ -28,16 +31,23 @@ impl Trajectory {
     /// The trajectory in the store's encoding ([`STORED_FORMAT`]).
     pub fn to_stored(&self) -> Vec<u8> {
         // Encoding plain vectors, strings and numbers into memory cannot fail.
-        postcard::to_stdvec(self).unwrap_or_default()
+        postcard::to_stdvec(&(self, &self.execution)).unwrap_or_default()
     }
 
     /// Reads what [`Trajectory::to_stored`] wrote in `format`, checking that every column
     /// has the length the others imply, so that a damaged row is an error here rather than
     /// a panic in a stream later.
     pub fn from_stored(format: u32, bytes: &[u8]) -> Result<Self, StoredError> {
-        let t: Trajectory = match format {
-            STORED_FORMAT => postcard::from_bytes(bytes)?,
-            FORMAT_1 => postcard::from_bytes::<super::stored_v1::TrajectoryV1>(bytes)?.into(),
+        let (mut t, execution): (Trajectory, Option<Execution>) = match format {
+            STORED_FORMAT => {
+                let (t, execution) = postcard::from_bytes(bytes)?;
+                (t, Some(execution))
+            }
+            FORMAT_2 => (postcard::from_bytes(bytes)?, None),
+            FORMAT_1 => (
+                postcard::from_bytes::<super::stored_v1::TrajectoryV1>(bytes)?.into(),
+                None,
+            ),
             other => return Err(StoredError::Format(other)),
         };
         let n = t.error.len();
@@ -63,10 +73,11 @@ impl Trajectory {
             (t.motion.acceleration.len() == t.dof, "acceleration limits"),
             (t.motion.jerk.len() == t.dof, "jerk limits"),
         ];
-        match checks.iter().find(|(ok, _)| !ok) {
-            Some((_, what)) => Err(StoredError::Inconsistent(what)),
-            None => Ok(t),
+        if let Some((_, what)) = checks.iter().find(|(ok, _)| !ok) {
+            return Err(StoredError::Inconsistent(what));
         }
+        t.execution = execution.unwrap_or_else(|| Execution::replayed(&t));
+        Ok(t)
     }
 }
 
@@ -93,6 +104,22 @@ mod tests {
         assert_eq!(json(&back), json(&t));
         assert_eq!(back.state_q, t.state_q);
         assert_eq!(back.motion, t.motion);
+    }
+
+    #[test]
+    fn a_plan_of_format_2_reads_back_with_its_verdict_found_again() {
+        // Format 2 is the same fields without the verdict after them.
+        let t = planned();
+        let bytes = postcard::to_stdvec(&t).expect("encode");
+        let back = Trajectory::from_stored(FORMAT_2, &bytes).expect("decode");
+        assert_eq!(back.execution(), &Execution::EXECUTABLE);
+        assert_eq!(back.state_q, t.state_q);
+        // The verdict this build stores is read back as it was.
+        let mut refused = t.clone();
+        refused.set_execution(Execution::judge(Some(1.5), None));
+        let back = Trajectory::from_stored(STORED_FORMAT, &refused.to_stored()).expect("decode");
+        assert_eq!(back.execution(), refused.execution());
+        assert!(!back.execution().executable);
     }
 
     #[test]

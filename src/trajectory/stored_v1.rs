@@ -103,6 +103,7 @@ impl From<TrajectoryV1> for Trajectory {
                 motion_ms: s.motion_ms,
             },
             warnings: v.warnings,
+            execution: super::Execution::EXECUTABLE,
         };
         t.summary.min_limit_margin = t.min_limit_margin();
         t.summary.joint_travel = t.joint_travel();

@@ -109,6 +109,12 @@ pub(crate) struct MotionFigures {
     pub max_jerk_ratio: f64,
     pub path_deviation: f64,
     pub steady_path_deviation: f64,
+    /// The first time up to the path's end that the deviation passed what
+    /// [`super::PATH_TOLERANCE`] allows, and its value then.
+    pub left_path: Option<(f64, f64)>,
+    /// The same during the stop after the path's end (a path that ends at speed, as
+    /// the constant law's does, is overshot while the motion brakes).
+    pub overshoot: Option<(f64, f64)>,
 }
 
 /// Totals the plan loop keeps while it runs.

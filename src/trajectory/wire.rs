@@ -2,7 +2,7 @@
 //! serialise without copying them, and (with the `server` feature) document themselves
 //! in the OpenAPI document with the same fields.
 
-use super::{Summary, Trajectory};
+use super::{Execution, Summary, Trajectory};
 use crate::robot::Unit;
 use crate::solve::Algorithm;
 use serde::ser::SerializeSeq;
@@ -47,10 +47,24 @@ pub struct PlanBody<'a> {
     pub joint_samples: Option<JointSamples<'a>>,
     /// The limits the executable motion keeps, and its stop.
     pub motion: MotionBody<'a>,
-    /// Figures of merit.
-    pub summary: &'a Summary,
+    /// Figures of merit, and whether the motion can be run to its end.
+    pub summary: SummaryBody<'a>,
     /// Things the user should know (flagged samples, not stored).
     pub warnings: &'a [String],
+}
+
+/// A plan's summary as served: its figures of merit and the verdict on its motion, in
+/// one object.
+#[derive(Debug, Serialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+#[cfg_attr(feature = "server", schema(as = PlanSummary))]
+pub struct SummaryBody<'a> {
+    /// Whether a gateway can run the motion to its end, and if not, why.
+    #[serde(flatten)]
+    pub execution: &'a Execution,
+    /// The figures of merit.
+    #[serde(flatten)]
+    pub figures: &'a Summary,
 }
 
 /// The limits the executable motion keeps (the robot's, scaled by the request), and the
@@ -207,8 +221,16 @@ impl Trajectory {
                 stop: self.motion.stop,
                 rest_from: self.motion.rest_from(),
             },
-            summary: &self.summary,
+            summary: self.summary_body(),
             warnings: &self.warnings,
+        }
+    }
+
+    /// The summary as served: the figures and the verdict on the motion.
+    pub fn summary_body(&self) -> SummaryBody<'_> {
+        SummaryBody {
+            execution: &self.execution,
+            figures: &self.summary,
         }
     }
 

@@ -61,12 +61,14 @@ try {
     max_error: s.max_error, steady_max_error: s.steady_state.max_error, mean_error: s.mean_error,
     max_velocity_ratio: s.max_velocity_ratio, velocity_violations: s.velocity_violations,
     flagged_samples: s.flagged_samples, fk_evaluations: s.fk_evaluations, solve_ms: s.solve_ms,
-    samples: plan.samples.length,
+    max_acceleration_ratio: s.max_acceleration_ratio, max_jerk_ratio: s.max_jerk_ratio,
+    path_deviation: s.path_deviation, samples: plan.samples.length,
   };
   for (const [k, v] of Object.entries(expect)) {
     check(Number(shown[k]) === v, `summary ${k}: the page shows ${shown[k]}, the plan has ${v}`);
   }
   check(s.velocity_violations === 0, "no velocity violations");
+  check(shown.executable === String(s.executable), `the page shows executable ${shown.executable}, the plan has ${s.executable}`);
   const lengths = await page.evaluate(() =>
     Object.fromEntries(Object.entries(window.basplan.charts).map(([k, c]) => [k, c.data[0].length])));
   for (const k of ["chart-error", "chart-joints", "chart-velocity", "chart-acceleration"]) {

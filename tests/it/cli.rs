@@ -21,11 +21,12 @@ fn plan_writes_the_trajectory_json() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
     assert_eq!(v["samples"].as_array().map(Vec::len), Some(151));
     assert_eq!(v["summary"]["velocity_violations"], 0);
-    // The only null is the orientation summary of a plan that asks none; a number
-    // written as null would be a NaN.
+    // The only nulls are the orientation summary of a plan that asks none and the
+    // reason of an executable plan not to be; a number written as null would be a NaN.
     assert_eq!(v["summary"]["orientation"], serde_json::Value::Null);
+    assert_eq!(v["summary"]["not_executable"], serde_json::Value::Null);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(text.matches("null").count(), 1, "no NaN may leave as null");
+    assert_eq!(text.matches("null").count(), 2, "no NaN may leave as null");
 }
 
 #[test]

@@ -21,5 +21,7 @@ mod planner;
 mod pose;
 mod robots;
 mod serve_binary;
+mod soak;
 mod streams;
 mod support;
+mod trust;

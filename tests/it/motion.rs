@@ -14,7 +14,7 @@ use serde_json::{Value, json};
 
 /// Every event of an NDJSON stream of `method path` (with `body`): the header and every
 /// setpoint, the final one included. Asserts the stream ends with `end`.
-fn ndjson_setpoints(
+pub(crate) fn ndjson_setpoints(
     server: &Server,
     method: &str,
     path: &str,
@@ -28,11 +28,10 @@ fn ndjson_setpoints(
         &[("Accept", "application/x-ndjson")],
         text.as_deref(),
     );
-    assert!(
-        resp.status == 200 || resp.status == 201,
-        "{method} {path}: {}",
-        resp.status
-    );
+    if resp.status != 200 && resp.status != 201 {
+        let status = resp.status;
+        panic!("{method} {path}: {status} {}", resp.text());
+    }
     let mut header = Value::Null;
     let mut setpoints = Vec::new();
     let mut ended = false;
@@ -159,6 +158,10 @@ fn scara(robot: Value, ts: f64) -> Value {
     req["sample_interval"] = json!(ts);
     if ts < 0.01 {
         req["duration"] = json!(2.0);
+        // At 4 ms the lift's jerk bound lets a sample move it a few tenths of a micrometre
+        // from its prediction: DLS's steps keep to that, BAS's random draws do not find
+        // the path inside it (their samples are flagged and the plan not executable).
+        req["solver"] = json!({"algorithm": "dls"});
     }
     req
 }

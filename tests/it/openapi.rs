@@ -68,7 +68,12 @@ fn trajectory_schema_matches_a_real_response() {
     let schemas = &doc["components"]["schemas"];
     check_object(schemas, &schemas["Plan"], &body, "plan");
     check_object(schemas, &schemas["Sample"], &body["samples"][0], "sample");
-    check_object(schemas, &schemas["Summary"], &body["summary"], "summary");
+    check_object(
+        schemas,
+        &schemas["PlanSummary"],
+        &body["summary"],
+        "summary",
+    );
     let joints: Value = reqwest::blocking::Client::new()
         .post(server.url("/v1/plans?fields=joints"))
         .json(&paper_case2())
@@ -113,7 +118,28 @@ fn trajectory_schema_matches_a_real_response() {
     );
 }
 
+/// `schema` with the members of an `allOf` of references merged into one object's
+/// `properties` and `required`, as a `#[serde(flatten)]` serialises them.
+fn merged(schemas: &Value, schema: &Value) -> Value {
+    let Some(parts) = schema["allOf"].as_array() else {
+        return schema.clone();
+    };
+    let (mut properties, mut required) = (serde_json::Map::new(), Vec::new());
+    for part in parts {
+        let name = part["$ref"]
+            .as_str()
+            .expect("allOf of $refs")
+            .rsplit('/')
+            .next();
+        let part = merged(schemas, &schemas[name.expect("name")]);
+        properties.extend(part["properties"].as_object().expect("properties").clone());
+        required.extend(part["required"].as_array().cloned().unwrap_or_default());
+    }
+    serde_json::json!({ "properties": properties, "required": required })
+}
+
 fn check_object(schemas: &Value, schema: &Value, value: &Value, what: &str) {
+    let schema = &merged(schemas, schema);
     let props = schema["properties"].as_object().expect("properties");
     let obj = value.as_object().expect("object");
     for key in obj.keys() {

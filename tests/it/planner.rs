@@ -15,6 +15,10 @@ fn kuka() -> Value {
     example("paper-case2-iiwa7.json")
 }
 
+/// A point inside the iiwa's reach ball but out of its workspace: 0.84 m below the
+/// shoulder, where A2 (±120°) cannot point the arm.
+const UNREACHABLE: [f64; 3] = [0.0, 0.0, -0.5];
+
 /// The trajectory JSON without the one wall-clock field.
 fn json_without_timing(req: &Value) -> String {
     without_timing(&run(req)).to_string()
@@ -155,7 +159,7 @@ fn cancellation_is_seen_between_rounds_of_one_sample() {
     // The target runs away faster than the arm can follow, so no round is ever accepted.
     // One step only: without a check between rounds the plan would finish, not cancel.
     req["duration"] = json!(0.2);
-    req["path"] = json!({ "type": "line", "from": [0.4, 0.3, 1.0], "to": [3.0, 0.3, 1.0] });
+    req["path"] = json!({ "type": "line", "from": [0.4, 0.3, 1.0], "to": [0.0, 0.0, -0.5] });
     req["solver"] = json!({ "algorithm": "firefly", "population": 200, "iterations": 5, "max_rounds": 10000, "seed": 1 });
     let task = task(&req);
     let flag = Arc::new(AtomicBool::new(false));
@@ -202,10 +206,10 @@ fn workspace_box_is_never_left() {
 
 #[test]
 fn too_fast_a_path_is_reported_not_forced() {
-    // A 1 m line in 1 s with 0.05 rad/s joints: unreachable without breaking the limit.
+    // A 0.7 m line in 1 s with 0.05 rad/s joints: unreachable without breaking the limit.
     let req = json!({
         "robot": "kuka-iiwa7-r800",
-        "path": { "type": "line", "from": [0.4, 0.3, 1.0], "to": [0.4, -0.7, 1.0] },
+        "path": { "type": "line", "from": [0.4, 0.3, 1.0], "to": [0.4, -0.4, 1.0] },
         "duration": 1.0, "sample_interval": 0.1,
         "velocity_limit": { "h": 0.05 },
         "initial_joints": [0.355061, 0.230889, 0.338905, -0.594836, 0.319487, 0.830641, 0.0],
@@ -405,10 +409,11 @@ fn malformed_json_is_an_error_not_a_panic() {
 
 /// A request template whose numbers the property tests replace.
 fn numbers_request(h: f64, w: f64, omega: f64, q: [f64; 7], band: f64) -> Value {
+    // The paper's law: a random start converges onto the path.
     json!({
         "robot": "kuka-iiwa7-r800",
         "path": { "type": "circle", "center": [0.3, 0.3, 1.0], "diameter": 0.2, "a": [1, 0, 0], "b": [0, 1, 0] },
-        "duration": 2.0, "sample_interval": 0.2,
+        "duration": 2.0, "sample_interval": 0.2, "timing": { "law": "constant" },
         "velocity_limit": { "h": h, "w": w, "omega": omega },
         "initial_joints": q,
         "solver": { "seed": 5, "error_band": band, "max_rounds": 20 }
@@ -536,12 +541,14 @@ fn motion_limits_of_a_request_are_checked_at_their_fields() {
 }
 
 /// A sample is flagged when it is outside the band, whatever the accept rule took: on an
-/// unreachable circle every sample, the start included, is outside it (recomputed with
-/// the independent kinematics), and that is the count the summary gives.
+/// unreachable circle (below the base, where A2's limits keep the arm from pointing)
+/// every sample, the start included, is outside it (recomputed with the independent
+/// kinematics), and that is the count the summary gives.
 #[test]
 fn flagged_samples_are_the_samples_outside_the_band() {
     let mut req = kuka();
-    req["path"]["center"] = json!([1.3, 0.3, 1.0]);
+    req["path"]["center"] = json!(UNREACHABLE);
+    req["path"]["diameter"] = json!(0.1);
     req["duration"] = json!(4.0);
     for algorithm in ["bas", "dls"] {
         let mut r = req.clone();

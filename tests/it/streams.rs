@@ -24,10 +24,12 @@ fn stream_config() -> Config {
     }
 }
 
-/// The paper's KUKA case over `duration` seconds.
+/// The paper's KUKA case over `duration` seconds, at its own speed (the circle takes
+/// 30 s whatever the duration).
 fn kuka(duration: f64) -> Value {
     let mut req = paper_case2();
     req["duration"] = json!(duration);
+    req["path"]["period"] = json!(30.0);
     req
 }
 

@@ -7,7 +7,7 @@ use crate::http::extract::Body;
 use crate::http::extract::query;
 use crate::http::negotiate::Format;
 use crate::http::openapi::{JointTrajectoryErrors, ListErrors, PlanErrors, ReadPlanErrors};
-use crate::http::problem::Problem;
+use crate::http::problem::{Problem, ProblemType};
 use crate::http::store::{PlanEntry, new_id};
 use crate::setpoints::{JointTrajectory, JointTrajectoryError, joint_trajectory};
 use crate::task::PlanRequest;
@@ -46,12 +46,15 @@ pub async fn create_plan(
     RawQuery(raw): RawQuery,
     Body(request): Body<PlanRequest>,
 ) -> Result<Response, Problem> {
-    let fields = PlanQuery::parse(raw.as_deref(), format)?;
+    let asked = PlanQuery::parse(raw.as_deref(), format)?;
     let task = st.task(request).await??;
     let store = st.store.clone();
     let (rendered, stored) = st
         .pool
         .solve(task, move |mut traj| {
+            if let Some(refused) = asked.refusal(&traj) {
+                return (Err(refused), None);
+            }
             let size = traj.heap_bytes();
             let limit = store.bounds().max_bytes;
             if size > limit {
@@ -63,7 +66,7 @@ pub async fn create_plan(
             // A durable store's write runs beside the rendering; the answer waits for both.
             let id = store.keeps(&traj).then(new_id);
             let write = id.clone().map(|id| store.write(id, traj.clone()));
-            (render(&traj, id.as_deref(), format, fields), id.zip(write))
+            (render(&traj, id.as_deref(), format, asked.fields), id.zip(write))
         })
         .await?;
     let mut resp = rendered?;
@@ -117,10 +120,13 @@ pub async fn get_plan(
     Path(id): Path<String>,
     RawQuery(raw): RawQuery,
 ) -> Result<Response, Problem> {
-    let fields = PlanQuery::parse(raw.as_deref(), format)?;
+    let asked = PlanQuery::parse(raw.as_deref(), format)?;
     let traj = st.stored_plan(&id).await?;
+    if let Some(refused) = asked.refusal(&traj) {
+        return Err(refused);
+    }
     // Rendering a long plan takes a while; keep it off the runtime's threads.
-    tokio::task::spawn_blocking(move || render(&traj, Some(&id), format, fields))
+    tokio::task::spawn_blocking(move || render(&traj, Some(&id), format, asked.fields))
         .await
         .map_err(|e| Problem::internal(format!("rendering failed: {e}")))?
 }
@@ -170,6 +176,9 @@ pub async fn get_joint_trajectory(
             JointTrajectoryError::TooLong { .. } => {
                 Problem::from(ValidationError::one("/query/interval", e.to_string()))
             }
+            JointTrajectoryError::NotExecutable(_) => {
+                Problem::new(ProblemType::NotExecutable, e.to_string())
+            }
             JointTrajectoryError::Fault(f) => Problem::internal(f.to_string()),
         })?;
         let bytes = serde_json::to_vec(&message).map_err(|e| Problem::internal(e.to_string()))?;
@@ -205,14 +214,39 @@ pub struct PlanQuery {
     /// `joints` and `summary` are JSON only.
     #[param(inline)]
     fields: Option<Fields>,
+    /// `true`: answer the plan only when it is clean, with no flagged sample, no
+    /// warning and an executable motion; otherwise a 422 lists each reason (and a new
+    /// plan is not stored). Default `false`.
+    strict: Option<bool>,
+}
+
+/// What a plan's query asks of its answer.
+#[derive(Debug, Clone, Copy)]
+struct Asked {
+    fields: Fields,
+    strict: bool,
+}
+
+impl Asked {
+    /// The strict refusal of `traj`, when strict was asked and it has a reason.
+    fn refusal(self, traj: &Trajectory) -> Option<Problem> {
+        self.strict
+            .then(|| traj.strict_refusal("/query/strict"))
+            .flatten()
+            .map(Problem::from)
+    }
 }
 
 impl PlanQuery {
-    /// The fields asked for; only `all` has a CSV form.
-    fn parse(raw: Option<&str>, format: Format) -> Result<Fields, Problem> {
-        let fields = query::<PlanQuery>(raw)?.fields.unwrap_or_default();
-        let name = match fields {
-            Fields::All => return Ok(fields),
+    /// The fields asked for (only `all` has a CSV form) and whether strictly.
+    fn parse(raw: Option<&str>, format: Format) -> Result<Asked, Problem> {
+        let q = query::<PlanQuery>(raw)?;
+        let asked = Asked {
+            fields: q.fields.unwrap_or_default(),
+            strict: q.strict.unwrap_or(false),
+        };
+        let name = match asked.fields {
+            Fields::All => return Ok(asked),
             Fields::Joints => "joints",
             Fields::Summary => "summary",
         };
@@ -223,7 +257,7 @@ impl PlanQuery {
             )
             .into());
         }
-        Ok(fields)
+        Ok(asked)
     }
 }
 

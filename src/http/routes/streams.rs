@@ -300,6 +300,7 @@ fn header(
         pace: options.pace,
         lead: options.lead.as_secs_f64(),
         window,
+        warnings: grid.warnings(),
     }
 }
 
@@ -311,6 +312,12 @@ fn stored_stream(
     options: StreamOptions,
     window: Option<u64>,
 ) -> Result<Stream, Problem> {
+    if let Some(why) = &traj.execution().not_executable {
+        return Err(Problem::new(
+            ProblemType::NotExecutable,
+            format!("the plan is not executable: {}", why.reason),
+        ));
+    }
     let open = take_slot(st)?;
     let header = header(
         &id,

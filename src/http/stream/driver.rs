@@ -448,6 +448,7 @@ mod tests {
                 pace: options.pace,
                 lead: options.lead.as_secs_f64(),
                 window: None,
+                warnings: Vec::new(),
             },
             options,
             config: StreamConfig::default(),

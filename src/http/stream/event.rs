@@ -114,6 +114,9 @@ pub struct StreamHeader {
     /// WebSocket: most setpoints in flight without an `ack`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub window: Option<u64>,
+    /// What the gateway should check (an `interval` that looks like a slip of units);
+    /// empty when nothing.
+    pub warnings: Vec<String>,
 }
 
 /// One event of a stream.

@@ -121,13 +121,15 @@ pub fn paper_case2() -> serde_json::Value {
     serde_json::from_str(&text).expect("example JSON")
 }
 
-/// A request whose solve takes minutes: a circle out of the arm's reach, so every sample
-/// spends its whole round cap, over 10,000 samples.
+/// A request whose solve takes minutes: a circle out of the arm's workspace (below its
+/// base, where A2's limits keep it from pointing, though inside the ball its links
+/// reach), so every sample spends its whole round cap, over 10,000 samples.
 pub fn long_request() -> serde_json::Value {
     let mut req = paper_case2();
     req["duration"] = serde_json::json!(100.0);
     req["sample_interval"] = serde_json::json!(0.01);
-    req["path"]["center"] = serde_json::json!([3.0, 0.3, 1.0]);
+    req["path"]["center"] = serde_json::json!([0.0, 0.0, -0.5]);
+    req["path"]["diameter"] = serde_json::json!(0.1);
     req["solver"]["max_rounds"] = serde_json::json!(10000);
     req
 }
