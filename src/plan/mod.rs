@@ -7,8 +7,8 @@
 //! Under the paper's constant law the loop is the paper's: its box, uniform search
 //! directions, every sample searched. A rest-to-rest plan, whose samples a controller
 //! must be able to follow at any sample interval, searches only the joint directions
-//! that move the end effector (`crate::solve` task directions) and changes each sample
-//! from its smooth prediction only as much as the error band demands.
+//! that move the end effector (`crate::solve` task directions) and starts each sample
+//! from its smooth prediction, aiming well inside the bands (`search.rs`).
 
 mod figures;
 mod sample_box;

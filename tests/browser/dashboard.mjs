@@ -46,6 +46,19 @@ try {
   const pointer = await page.getAttribute("#problem .field-error", "data-pointer");
   check(pointer === "/duration", `the problem names /duration, not ${pointer}`);
 
+  // A plan a robot cannot run (the KUKA circle in 1 s from rest, under the paper's law)
+  // is shown as such: the summary leads with the verdict, not a healthy table.
+  const fast = JSON.parse(good);
+  fast.duration = 1;
+  fast.timing = { law: "constant" };
+  fast.solver = { algorithm: "dls" };
+  await page.fill("#request", JSON.stringify(fast));
+  await page.click("#plan");
+  await page.waitForFunction(() => window.basplan.plan && window.basplan.plan.summary.executable === false);
+  const verdict = await page.$eval("#summary tr.verdict", (tr) => ({ bad: tr.classList.contains("bad"), text: tr.textContent }));
+  check(verdict.bad && verdict.text.includes("NOT EXECUTABLE"), `a plan that is not executable shows as such: ${JSON.stringify(verdict)}`);
+  await page.fill("#request", good);
+
   // The paper's KUKA case: plan, wait for the plots, compare with the JSON.
   await page.fill("#request", good);
   await page.click("#plan");

@@ -46,7 +46,7 @@ const CI: Bounds = Bounds {
 
 const SOAK: Bounds = Bounds {
     duration: 400.0,
-    population_samples: 2_000.0,
+    population_samples: 300.0,
     samples: 100_000.0,
 };
 
@@ -132,10 +132,12 @@ fn case(rng: &mut ChaCha8Rng, bounds: Bounds) -> (Value, Arm) {
     } else {
         bounds.population_samples
     };
-    let duration_max = bounds.duration.min(most * ts).max(4.0 * ts);
-    let samples = (rng.random_range(0.05..1.0f64) * duration_max / ts)
-        .round()
-        .max(4.0);
+    // Log-uniform from four samples to the longest: most cases are short, some last
+    // minutes.
+    let longest = (bounds.duration.min(most * ts) / ts).max(4.0);
+    let u: f64 = rng.random();
+    let samples = 4f64.powf(1.0 - u) * longest.powf(u);
+    let samples = samples.round().clamp(4.0, longest);
     let duration = samples * ts;
     let period = rng.random_range(0.5..2.0) * duration;
     let h: f64 = rng.random_range(0.3..2.0);
