@@ -57,13 +57,17 @@ try {
   await page.waitForFunction(() => window.basplan.plan && window.basplan.plan.summary.executable === false);
   const verdict = await page.$eval("#summary tr.verdict", (tr) => ({ bad: tr.classList.contains("bad"), text: tr.textContent }));
   check(verdict.bad && verdict.text.includes("NOT EXECUTABLE"), `a plan that is not executable shows as such: ${JSON.stringify(verdict)}`);
+  const fastId = await page.getAttribute("#plan-id", "data-id");
   await page.fill("#request", good);
 
   // The paper's KUKA case: plan, wait for the plots, compare with the JSON.
   await page.fill("#request", good);
   await page.click("#plan");
   await page.waitForSelector("#problem[hidden]", { state: "attached" });
-  await page.waitForFunction(() => window.basplan.plan && window.basplan.charts["chart-velocity"]);
+  await page.waitForFunction((before) => {
+    const shown = document.getElementById("plan-id").dataset.id;
+    return shown && shown !== before && window.basplan.charts["chart-velocity"];
+  }, fastId);
   const id = await page.getAttribute("#plan-id", "data-id");
   check(/^[0-9a-f]{32}$/.test(id), `a stored plan id, got ${id}`);
   const plan = await page.evaluate(async (id) => (await fetch(`/v1/plans/${id}`)).json(), id);

@@ -218,7 +218,11 @@ fn soak(cases: usize, seed: u64, bounds: Bounds) -> Counts {
     let mut counts = Counts::new();
     for n in 0..cases {
         let (req, arm) = case(&mut rng, bounds);
-        let outcome = run_case(&server, &req, &arm);
+        let run = std::panic::AssertUnwindSafe(|| run_case(&server, &req, &arm));
+        let outcome = std::panic::catch_unwind(run).unwrap_or_else(|e| {
+            eprintln!("soak: case {n} of seed {seed} failed; its request:\n{req}");
+            std::panic::resume_unwind(e)
+        });
         *counts.entry(outcome).or_default() += 1;
         if (n + 1) % 500 == 0 {
             eprintln!("soak: {} of {cases}: {counts:?}", n + 1);

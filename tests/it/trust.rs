@@ -62,6 +62,10 @@ fn circles_that_sit_on_joint_limits_stream_to_their_end() {
         assert_eq!(plan["summary"]["executable"], true, "{}", plan["summary"]);
         let id = plan["id"].as_str().expect("id");
         stream_to_end(&server, &req, id, 0.004);
+        if duration < 350.0 {
+            // Longer than a WebSocket's window of unacknowledged setpoints, over NDJSON.
+            stream_to_end(&server, &req, id, 0.001);
+        }
         let url = server.url(&format!("/v1/plans/{id}/joint_trajectory?interval=0.004"));
         let resp = client().get(url).send().expect("joint_trajectory");
         assert_eq!(resp.status(), StatusCode::OK, "{duration} s");

@@ -72,7 +72,7 @@ pub async fn stream_plan(
         return Ok(StatusCode::NO_CONTENT.into_response());
     }
     let stream = stored_stream(&st, id, traj, grid, options, None)?;
-    bound_send_buffer(&st, conn);
+    bound_send_buffer(&st, conn, &stream);
     Ok(body_response(&st, stream, encoding, StatusCode::OK))
 }
 
@@ -141,7 +141,7 @@ pub async fn create_stream(
         open,
         pacer: st.pacer.clone(),
     };
-    bound_send_buffer(&st, conn);
+    bound_send_buffer(&st, conn, &stream);
     let mut resp = body_response(&st, stream, encoding, StatusCode::CREATED);
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/plans/{id}")) {
         resp.headers_mut().insert(header::LOCATION, v);
@@ -184,7 +184,7 @@ pub async fn stream_plan_ws(
     let window = Some(options.window);
     let stream = stored_stream(&st, id, traj, grid, options, window)?;
     let shutdown = st.shutdown.subscribe();
-    bound_send_buffer(&st, conn);
+    bound_send_buffer(&st, conn, &stream);
     Ok(upgrade.on_upgrade(move |socket| async move {
         let (sink, mut incoming) = socket.split();
         let (controls_tx, controls) = mpsc::channel(64);
@@ -344,13 +344,30 @@ fn stored_stream(
 /// Bounds the socket send buffer of a stream's connection (`--stream-send-buffer-bytes`),
 /// so that a gateway that stops reading fills it in a fraction of a second and the
 /// driver's lag check (`--stream-max-lag-s`) sees the stall where it happens.
-fn bound_send_buffer(st: &AppState, conn: Option<Extension<Connection>>) {
-    let bytes = st.config.connections.stream_send_buffer;
+/// Bounds the stream's socket send buffer to the server's setting, or to what
+/// [`EVENTS_IN_FLIGHT`] events of the stream's batch of setpoints take when that is
+/// more. A buffer smaller than one event stalls every write on the consumer's delayed
+/// acknowledgements (16 KiB held batches of 1,000 setpoints to some 4,000 setpoints a
+/// second on loopback); a few events' worth still faults a consumer that stops taking
+/// them within a few events.
+fn bound_send_buffer(st: &AppState, conn: Option<Extension<Connection>>, stream: &Stream) {
+    let (batch, dof) = (stream.options.batch, stream.header.joint_names.len());
+    let configured = st.config.connections.stream_send_buffer;
+    let events = EVENTS_IN_FLIGHT * batch as usize * setpoint_bytes(dof);
     if let Some(Extension(conn)) = conn
-        && bytes > 0
+        && configured > 0
     {
-        conn.bound_send_buffer(bytes);
+        conn.bound_send_buffer(configured.max(events));
     }
+}
+
+/// Events a stream's send buffer holds at least.
+const EVENTS_IN_FLIGHT: usize = 4;
+
+/// About how many bytes one setpoint of `dof` joints takes in an event: three numbers a
+/// joint of up to 24 characters each, and its sequence number and time.
+fn setpoint_bytes(dof: usize) -> usize {
+    3 * 24 * dof + 64
 }
 
 fn body_response(

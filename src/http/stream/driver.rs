@@ -211,8 +211,16 @@ impl Stream {
         shutdown: &mut watch::Receiver<bool>,
     ) -> Result<(), Stop> {
         let lag = self.config.max_lag;
+        // Only a WebSocket gateway acknowledges setpoints. Over SSE and NDJSON nothing
+        // would ever empty the window, so a stream past its size would stop mid-motion;
+        // there the transport's flow control paces the consumer, and the lag bound
+        // faults one that stops taking events.
+        let mut options = self.options;
+        if controls.is_none() {
+            options.window = u64::MAX;
+        }
         let rules = Rules {
-            options: self.options,
+            options,
             max_lag: lag,
             first_of_connection: self.cursor.next_seq(),
         };
