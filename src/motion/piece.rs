@@ -358,10 +358,13 @@ impl Pieces {
                 ),
                 None => ((q1[i] - q0[i]) / ts, 0.0),
             };
+            // The limits a profile toward the aim is given ([`Pieces::toward`]), so that
+            // Ruckig takes the aim as a target within them.
+            let toward_share = (1.0 - MARGIN) * (1.0 - MARGIN);
             let (vmax, amax, jmax) = (
                 max_velocity[i],
-                spec.acceleration[i] * (1.0 - MARGIN),
-                spec.jerk[i] * (1.0 - MARGIN),
+                spec.acceleration[i] * toward_share,
+                spec.jerk[i] * toward_share,
             );
             let mut v = v.clamp(-vmax, vmax);
             let mut a = a.clamp(-amax, amax);
@@ -373,16 +376,18 @@ impl Pieces {
             // And the target must leave room to stop before the position limit it moves
             // toward: a state that cannot is one no later piece can leave.
             let range = spec.aim_range(i, from.q[i]);
-            let room = if v >= 0.0 {
+            // At rest the acceleration says where the joint is going.
+            let heading = if v != 0.0 { v.signum() } else { a.signum() };
+            let room = if heading >= 0.0 {
                 range.max - aim.q[i]
             } else {
                 aim.q[i] - range.min
             };
-            let (speed, toward) = (v.abs(), a * v.signum());
+            let (speed, toward) = (v.abs(), a * heading);
             if stopping_distance(speed, toward, amax, jmax) > room {
                 a = if toward > 0.0 { 0.0 } else { a };
                 if stopping_distance(speed, 0.0, amax, jmax) > room {
-                    v = v.signum() * stopping_speed(room, amax, jmax);
+                    v = heading * stopping_speed(room, amax, jmax);
                 }
             }
             aim.v[i] = v;

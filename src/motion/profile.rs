@@ -18,11 +18,10 @@ pub(super) fn profile_peaks(traj: &Trajectory<0>, dof: usize) -> Vec<(f64, f64)>
                 .fold(0.0f64, |m, n| m.max(p.j[n].abs()));
             for b in [&p.brake, &p.accel] {
                 if b.duration > 0.0 {
-                    for n in 0..2 {
+                    // A brake of one phase leaves its second unwritten.
+                    for n in (0..2).filter(|&n| b.t[n] > 0.0) {
                         a_max = a_max.max(b.a[n].abs());
-                        if b.t[n] > 0.0 {
-                            j_max = j_max.max(b.j[n].abs());
-                        }
+                        j_max = j_max.max(b.j[n].abs());
                     }
                 }
             }
@@ -67,7 +66,7 @@ pub(super) fn profile_range(traj: &Trajectory<0>, dof: usize) -> Vec<(f64, f64)>
             };
             for b in [&p.brake, &p.accel] {
                 if b.duration > 0.0 {
-                    for n in 0..2 {
+                    for n in (0..2).filter(|&n| b.t[n] > 0.0) {
                         take(b.p[n], b.v[n], b.a[n], b.j[n], b.t[n]);
                     }
                 }

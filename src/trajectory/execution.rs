@@ -11,7 +11,7 @@
 //! why.
 
 use super::Trajectory;
-use crate::motion::Pieces;
+use crate::motion::MotionBuilder;
 use crate::validation::{FieldError, ValidationError};
 use serde::{Deserialize, Serialize};
 
@@ -82,26 +82,23 @@ impl Execution {
             not_executable: first,
         }
     }
-
-    /// The verdict on a plan stored by a build that did not keep one: its motion's
-    /// pieces made again, as a stream makes them, and the first that found no profile.
-    pub(crate) fn replayed(t: &Trajectory) -> Self {
-        let spec = t.motion();
-        let mut pieces = Pieces::new(spec.dof());
-        let samples = t.len();
-        let hold = (0..samples.saturating_sub(1))
-            .find(|&k| pieces.sample_piece(spec, t, k, &t.state(k)).is_hold())
-            .map(|k| t.t(k))
-            .or_else(|| {
-                let last = samples.checked_sub(1)?;
-                let stop = pieces.stop_piece(spec, t, &t.state(last));
-                stop.is_hold().then(|| spec.end())
-            });
-        Self::judge(hold, None)
-    }
 }
 
 impl Trajectory {
+    /// Makes a plan stored by a build that kept no verdict whole for this one: its
+    /// motion's states are made again from its samples with this build's pieces (those
+    /// its streams make between the samples, which must meet the states at them), and
+    /// the verdict is that motion's. Its figures of the motion (acceleration and jerk
+    /// ratios, path deviation) stay the ones it was stored with.
+    pub(crate) fn rebuild_motion(&mut self) {
+        let mut motion = MotionBuilder::new(self.motion().clone());
+        motion.advance(self);
+        motion.stop(self);
+        let first_fault = motion.first_fault();
+        self.set_states(motion.into_states());
+        self.execution = Execution::judge(first_fault, None);
+    }
+
     /// Why a strict request refuses this plan, under `pointer` (the flag that asked):
     /// each of its warnings (flagged samples, a motion that is not executable, default
     /// limits, a likely slip of units); `None` when it has none.

@@ -145,6 +145,9 @@ impl Trajectory {
 
     /// Records the executable motion's state at every sample.
     pub(crate) fn set_states(&mut self, states: Vec<State>) {
+        self.state_q.clear();
+        self.state_v.clear();
+        self.state_a.clear();
         for s in states {
             self.state_q.extend_from_slice(&s.q);
             self.state_v.extend_from_slice(&s.v);

@@ -6,8 +6,8 @@ use super::{Execution, Trajectory};
 
 /// The encoding this build writes: format 3, postcard of [`Trajectory`]'s fields and
 /// then its [`Execution`]. It also reads format 2 (the same fields, no verdict) and
-/// format 1, which had no orientation columns either (`stored_v1.rs`); their verdict is
-/// found again by making their motion's pieces as a stream would.
+/// format 1, which had no orientation columns either (`stored_v1.rs`); their motion is
+/// made again with this build's pieces, and their verdict is that motion's.
 pub const STORED_FORMAT: u32 = 3;
 /// The earlier encodings this build still reads.
 const FORMAT_1: u32 = 1;
@@ -76,7 +76,10 @@ impl Trajectory {
         if let Some((_, what)) = checks.iter().find(|(ok, _)| !ok) {
             return Err(StoredError::Inconsistent(what));
         }
-        t.execution = execution.unwrap_or_else(|| Execution::replayed(&t));
+        match execution {
+            Some(e) => t.execution = e,
+            None => t.rebuild_motion(),
+        }
         Ok(t)
     }
 }

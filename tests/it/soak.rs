@@ -9,8 +9,8 @@
 //!
 //! CI runs [`CI_CASES`] short ones. The soak proper is
 //! `cargo test --release soak_10000 -- --ignored --nocapture` (`BASPLAN_SOAK_CASES` and
-//! `BASPLAN_SOAK_SEED` change its count and its draw; durations up to 400 s); both print
-//! the count of each outcome.
+//! `BASPLAN_SOAK_SEED` change its count and its draw, `BASPLAN_SOAK_SECONDS` bounds its
+//! time; durations up to 400 s); both print the count of each outcome.
 
 use crate::motion::ndjson_setpoints;
 use crate::support::api::client;
@@ -23,6 +23,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
 
 /// Cases in CI's run.
 const CI_CASES: usize = 200;
@@ -195,7 +196,12 @@ fn run_case(server: &Server, req: &Value, arm: &Arm) -> &'static str {
     if body["summary"]["executable"] == false {
         assert_eq!(get(format!("/v1/plans/{id}/stream")), 409, "{req}");
         assert_eq!(get(trajectory), 409, "{req}");
-        return "201 not executable, refused before the first setpoint";
+        let reason = body["summary"]["not_executable"]["reason"].as_str();
+        return if reason.is_some_and(|r| r.contains("no profile")) {
+            "201 not executable (no profile within the limits), refused before the first setpoint"
+        } else {
+            "201 not executable (the motion lags the path), refused before the first setpoint"
+        };
     }
     assert_eq!(body["summary"]["executable"], true, "{body}");
     for interval in [0.004, 0.001] {
@@ -211,12 +217,18 @@ fn run_case(server: &Server, req: &Value, arm: &Arm) -> &'static str {
     }
 }
 
-/// `cases` cases of the draw `seed` within `bounds`; prints and returns their counts.
-fn soak(cases: usize, seed: u64, bounds: Bounds) -> Counts {
+/// `cases` cases of the draw `seed` within `bounds`, or as many as `budget` leaves time
+/// for; prints and returns their counts.
+fn soak(cases: usize, seed: u64, bounds: Bounds, budget: Duration) -> Counts {
     let server = Server::start(config());
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut counts = Counts::new();
+    let started = Instant::now();
     for n in 0..cases {
+        if started.elapsed() > budget {
+            println!("soak: the time budget ended the draw after {n} of {cases} cases");
+            break;
+        }
         let (req, arm) = case(&mut rng, bounds);
         let run = std::panic::AssertUnwindSafe(|| run_case(&server, &req, &arm));
         let outcome = std::panic::catch_unwind(run).unwrap_or_else(|e| {
@@ -224,11 +236,15 @@ fn soak(cases: usize, seed: u64, bounds: Bounds) -> Counts {
             std::panic::resume_unwind(e)
         });
         *counts.entry(outcome).or_default() += 1;
-        if (n + 1) % 500 == 0 {
+        if (n + 1) % 100 == 0 {
             eprintln!("soak: {} of {cases}: {counts:?}", n + 1);
         }
     }
-    println!("soak: {cases} requests (seed {seed}):");
+    let done: usize = counts.values().sum();
+    println!(
+        "soak: {done} requests (seed {seed}) in {:.0} s:",
+        started.elapsed().as_secs_f64()
+    );
     for (outcome, count) in &counts {
         println!("  {count:>6}  {outcome}");
     }
@@ -237,12 +253,12 @@ fn soak(cases: usize, seed: u64, bounds: Bounds) -> Counts {
 
 #[test]
 fn random_requests_are_executable_to_their_end_or_refused_up_front() {
-    let counts = soak(CI_CASES, 1, CI);
+    let counts = soak(CI_CASES, 1, CI, Duration::MAX);
     assert_eq!(counts.values().sum::<usize>(), CI_CASES);
 }
 
 #[test]
-#[ignore = "the soak: about an hour; run with --ignored"]
+#[ignore = "the soak: hours; run with --ignored"]
 fn soak_10000() {
     let var = |name: &str, default: u64| {
         std::env::var(name)
@@ -251,5 +267,6 @@ fn soak_10000() {
             .unwrap_or(default)
     };
     let cases = var("BASPLAN_SOAK_CASES", 10_000) as usize;
-    soak(cases, var("BASPLAN_SOAK_SEED", 2026), SOAK);
+    let budget = Duration::from_secs(var("BASPLAN_SOAK_SECONDS", u64::MAX / 4));
+    soak(cases, var("BASPLAN_SOAK_SEED", 2026), SOAK, budget);
 }
