@@ -384,6 +384,19 @@ impl Problems {
     }
 }
 
+/// An interval (s) above this is more likely milliseconds written as seconds.
+const LONG_INTERVAL: f64 = 1.0;
+
+/// The warning for an interval `field` of `seconds` that looks like milliseconds written
+/// as seconds, if it does: what a controller's cycle would take is 1 to 12 ms.
+pub(crate) fn slip_of_seconds(field: &str, seconds: f64) -> Option<String> {
+    (seconds > LONG_INTERVAL).then(|| {
+        format!(
+            "{field} is {seconds} s: it is in seconds (0.004 is 4 ms), and a robot's controller runs at 1 to 12 ms"
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

@@ -32,9 +32,6 @@ pub struct Grid {
     tail: bool,
 }
 
-/// An output period above this (s) is more likely milliseconds written as seconds.
-const LONG_INTERVAL: f64 = 1.0;
-
 impl Grid {
     /// The grid at output period `interval` (s) over a motion of `spec`. Both intervals
     /// must be positive (the validated task and query guarantee it).
@@ -65,14 +62,9 @@ impl Grid {
     /// What the gateway should check of this grid: an output period over a second is
     /// more likely milliseconds written as seconds.
     pub fn warnings(&self) -> Vec<String> {
-        if self.interval > LONG_INTERVAL {
-            vec![format!(
-                "interval is {} s: it is in seconds (0.004 is 4 ms), and a robot's controller runs at 1 to 12 ms",
-                self.interval
-            )]
-        } else {
-            Vec::new()
-        }
+        crate::validation::slip_of_seconds("interval", self.interval)
+            .into_iter()
+            .collect()
     }
 
     /// Setpoints in the stream, the final one at rest included.

@@ -11,9 +11,6 @@
 use super::Task;
 use crate::validation::Problems;
 
-/// A sample interval above this (s) is more likely milliseconds written as seconds.
-const LONG_SAMPLE_INTERVAL: f64 = 1.0;
-
 /// Records a problem when a target of `task` lies out of its robot's reach, and, under
 /// the rest-to-rest law, when the start configuration's tool is off the path's start.
 pub(super) fn check(p: &mut Problems, task: &Task, start_given: bool) {
@@ -68,12 +65,7 @@ pub(super) fn check(p: &mut Problems, task: &Task, start_given: bool) {
 
 /// Warnings for values that are valid but look like a slip of units.
 pub(super) fn unit_warnings(task: &Task) -> Vec<String> {
-    let mut out = Vec::new();
-    if task.sample_interval > LONG_SAMPLE_INTERVAL {
-        out.push(format!(
-            "sample_interval is {} s: it is in seconds (0.004 is 4 ms), and a robot's controller runs at 1 to 12 ms",
-            task.sample_interval
-        ));
-    }
-    out
+    crate::validation::slip_of_seconds("sample_interval", task.sample_interval)
+        .into_iter()
+        .collect()
 }
