@@ -126,6 +126,7 @@ async function refreshPlans() {
 // ---- plots --------------------------------------------------------------------------
 
 const SUMMARY = [
+  ["approach_duration", "approach to the path's start (s)", (s) => s.approach?.duration],
   ["max_error", "max position error (m)", (s) => s.max_error],
   ["steady_max_error", "steady-state max error (m)", (s) => s.steady_state.max_error],
   ["steady_from", "steady state from (s)", (s) => s.steady_state.from_t],

@@ -18,7 +18,7 @@ use crate::kinematics::OrientationGoal;
 use crate::motion::MotionBuilder;
 use crate::solve::Objective;
 use crate::task::Task;
-use crate::trajectory::{Counters, Execution, Header, Trajectory};
+use crate::trajectory::{ApproachSummary, Counters, Execution, Header, Trajectory};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -105,60 +105,66 @@ pub fn plan_with(
         }
         let t_k = task.time(k);
         task.velocity.limits_at(t_k, &mut limit);
-        // The plan starts at rest: before sample 0 the joints stood at sample 0.
-        let before = |back: usize, i: usize| traj.joints(k.saturating_sub(back))[i];
-        for i in 0..dof {
-            // The recent motion only where the law bounds it: the paper's box does not
-            // read it.
-            let smooth = bound_acceleration.then(|| {
-                let velocity = (current[i] - before(1, i)) / ts;
-                let recent = sample_box::Recent {
-                    velocity,
-                    acceleration: (velocity - (before(1, i) - before(2, i)) / ts) / ts,
-                };
-                let rates = sample_box::Rates {
-                    acceleration: task.dynamics.acceleration[i],
-                    jerk: task.dynamics.jerk[i],
-                };
-                (recent, rates)
-            });
-            let b = sample_box::bounds(&robot.joints()[i], current[i], ts, limit[i], smooth);
-            (lower[i], upper[i]) = (b.lower, b.upper);
-            if b.acceleration_capped && capped_from.is_none() {
-                capped_from = Some(t_k);
-            }
-        }
         let target = task.target(k + 1);
         let goal = task
             .orientation()
             .zip(task.target_orientation(k + 1))
             .map(|(o, q)| o.goal(&q));
-        let mut objective = Objective::new(chain, target, &lower, &upper, task.workspace.as_ref());
-        if let (Some(o), Some(goal)) = (task.orientation(), goal) {
-            objective = objective.with_orientation(goal, o.scale());
-        }
-        // The null space belongs to the redundancy objective when there is one; with an
-        // orientation, searches move in the pose's task directions.
-        if bound_acceleration || task.redundancy.is_some() || task.orientation().is_some() {
-            objective = objective.in_task_directions();
-        }
-        // Samples k − 1, k − 2 and k − 3, as many as there are.
-        let earlier = [1, 2, 3].map(|back| traj.joints(k.saturating_sub(back)));
-        let before = search::Before {
-            theta: traj.joints(k),
-            earlier: &earlier[..k.min(earlier.len())],
-            score: previous_score,
-            tip: task.orientation().is_none().then_some(tip),
-        };
-        let found = search.sample(&mut objective, k, &before, &mut current, cancel)?;
-        counters.rounds += found.rounds;
-        counters.fk_evaluations += objective.evaluations();
-        let reached = match objective.known_tip(&current) {
-            Some(position) => Reached {
-                position,
-                orientation: None,
-            },
-            None => Reached::at(task, &current, goal.as_ref()),
+        // The approach's samples are its move's own; the path's are searched.
+        let reached = if task.approach_joints(k + 1, &mut current) {
+            Reached::at(task, &current, goal.as_ref())
+        } else {
+            // The plan starts at rest: before sample 0 the joints stood at sample 0.
+            let before = |back: usize, i: usize| traj.joints(k.saturating_sub(back))[i];
+            for i in 0..dof {
+                // The recent motion only where the law bounds it: the paper's box does not
+                // read it.
+                let smooth = bound_acceleration.then(|| {
+                    let velocity = (current[i] - before(1, i)) / ts;
+                    let recent = sample_box::Recent {
+                        velocity,
+                        acceleration: (velocity - (before(1, i) - before(2, i)) / ts) / ts,
+                    };
+                    let rates = sample_box::Rates {
+                        acceleration: task.dynamics.acceleration[i],
+                        jerk: task.dynamics.jerk[i],
+                    };
+                    (recent, rates)
+                });
+                let b = sample_box::bounds(&robot.joints()[i], current[i], ts, limit[i], smooth);
+                (lower[i], upper[i]) = (b.lower, b.upper);
+                if b.acceleration_capped && capped_from.is_none() {
+                    capped_from = Some(t_k);
+                }
+            }
+            let mut objective =
+                Objective::new(chain, target, &lower, &upper, task.workspace.as_ref());
+            if let (Some(o), Some(goal)) = (task.orientation(), goal) {
+                objective = objective.with_orientation(goal, o.scale());
+            }
+            // The null space belongs to the redundancy objective when there is one; with an
+            // orientation, searches move in the pose's task directions.
+            if bound_acceleration || task.redundancy.is_some() || task.orientation().is_some() {
+                objective = objective.in_task_directions();
+            }
+            // Samples k − 1, k − 2 and k − 3, as many as there are.
+            let earlier = [1, 2, 3].map(|back| traj.joints(k.saturating_sub(back)));
+            let before = search::Before {
+                theta: traj.joints(k),
+                earlier: &earlier[..k.min(earlier.len())],
+                score: previous_score,
+                tip: task.orientation().is_none().then_some(tip),
+            };
+            let found = search.sample(&mut objective, k, &before, &mut current, cancel)?;
+            counters.rounds += found.rounds;
+            counters.fk_evaluations += objective.evaluations();
+            match objective.known_tip(&current) {
+                Some(position) => Reached {
+                    position,
+                    orientation: None,
+                },
+                None => Reached::at(task, &current, goal.as_ref()),
+            }
         };
         // Flagged by the bands themselves, whatever the accept rule took: a sample
         // accepted because it beat the previous one is outside a band too.
@@ -220,6 +226,10 @@ pub fn plan_with(
     if task.orientation().is_some() {
         traj.set_orientation_band(task.accept.orientation_band);
     }
+    traj.set_approach(task.approach().map(|(duration, samples)| ApproachSummary {
+        duration,
+        samples: samples as u64,
+    }));
     traj.finish(task.steady_state_from, band, counters, figures.figures);
     Ok(traj)
 }

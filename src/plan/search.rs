@@ -242,10 +242,7 @@ impl<'a> Search<'a> {
     ) -> Result<Found, PlanError> {
         let mut found = self.task_stage(objective, before, current, cancel)?;
         if self.task.redundancy.is_some() && self.bands.hold(objective, current, found.fitness) {
-            let share = self
-                .task
-                .law()
-                .speed_share(self.task.time(k), self.task.time(k + 1));
+            let share = self.task.speed_share(k);
             found.fitness =
                 self.redundancy_stage(objective, before.theta, current, found.fitness, share);
         }

@@ -102,6 +102,15 @@ pub(crate) struct DlsParams {
 }
 
 impl DlsParams {
+    /// The defaults, for error band `band` (m).
+    pub(crate) fn defaults(band: f64) -> Self {
+        Self {
+            damping: DEFAULT_DAMPING_M,
+            iterations: DEFAULT_ITERATIONS as u32,
+            tolerance: band * TOLERANCE_OF_BAND,
+        }
+    }
+
     /// Stops each round at the same fraction of a new band.
     pub(crate) fn set_band(&mut self, band: f64) {
         self.tolerance = band * TOLERANCE_OF_BAND;

@@ -101,6 +101,12 @@ impl SolverSettings {
     }
 }
 
+/// A damped-least-squares solver with its default settings for error band `band` (m):
+/// what finds a pose outside the plan loop, where the box is the position limits.
+pub(crate) fn dls_solver(dof: usize, band: f64) -> Box<dyn SampleSolver> {
+    Box::new(dls::Dls::new(dls::DlsParams::defaults(band), dof))
+}
+
 #[cfg(test)]
 pub(crate) mod testing {
     //! What the solvers' unit tests share: a 7-joint arm, a box around its home pose and

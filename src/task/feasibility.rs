@@ -12,8 +12,9 @@ use super::Task;
 use crate::validation::Problems;
 
 /// Records a problem when a target of `task` lies out of its robot's reach, and, under
-/// the rest-to-rest law, when the start configuration's tool is off the path's start.
-pub(super) fn check(p: &mut Problems, task: &Task, start_given: bool) {
+/// the rest-to-rest law without an approach, when the start configuration's tool is off
+/// the path's start.
+pub(super) fn check(p: &mut Problems, task: &Task, start_given: bool, approach: bool) {
     let robot = &task.robot;
     let travel: Vec<f64> = robot
         .joints()
@@ -46,7 +47,7 @@ pub(super) fn check(p: &mut Problems, task: &Task, start_given: bool) {
         );
         return;
     }
-    if task.law.is_rest_to_rest() {
+    if task.law.is_rest_to_rest() && !approach {
         let tip = robot.chain().position(&task.initial_joints);
         let off = (tip - task.target(0)).norm();
         if off > band {
@@ -55,7 +56,7 @@ pub(super) fn check(p: &mut Problems, task: &Task, start_given: bool) {
                 format!(
                     "under the rest_to_rest time law the plan starts at rest on the path, but the start configuration \
                      puts the tool {off:.4} m from the path's first point (error_band {band} m): start from a \
-                     configuration on it, or use timing {{\"law\": \"constant\"}}, whose \
+                     configuration on it, ask an \"approach\" to it, or use timing {{\"law\": \"constant\"}}, whose \
                      first samples may converge"
                 ),
             );

@@ -7,6 +7,7 @@
 //! `velocity.rs`; the solver's settings validate in [`crate::solve`], each algorithm's in
 //! its own file. This file ties them together.
 
+mod approach;
 mod dynamics;
 mod feasibility;
 mod orientation;
@@ -20,9 +21,9 @@ pub(crate) use dynamics::{ACCELERATION_SHARE, JERK_SHARE};
 pub use orientation::Orientation;
 pub use path::{MAX_COORDINATE_M, Path};
 pub use request::{
-    CircleRequest, LimitScaleRequest, LineRequest, OrientationKind, OrientationRequest,
-    PathRequest, PlanRequest, PolylineRequest, RobotRef, SamplesRequest, Scale, TimingRequest,
-    VelocityLimitRequest, WorkspaceRequest,
+    ApproachRequest, CircleRequest, LimitScaleRequest, LineRequest, OrientationKind,
+    OrientationRequest, PathRequest, PlanRequest, PolylineRequest, RobotRef, SamplesRequest, Scale,
+    TimingRequest, VelocityLimitRequest, WorkspaceRequest,
 };
 pub use timing::TimeLaw;
 pub use velocity::VelocityProfile;
@@ -60,6 +61,9 @@ pub struct Task {
     pub(crate) redundancy: Option<Redundancy>,
     /// What the request's values suggest the user check (a likely slip of units).
     pub(crate) warnings: Vec<String>,
+    /// The move to the path's first pose before the path, when the request asks one.
+    /// Its samples come first; the path's sample `k` is the plan's `k + n`.
+    pub(crate) approach: Option<approach::Approach>,
 }
 
 impl Task {
@@ -100,9 +104,13 @@ impl Task {
         self.time(self.samples - 1)
     }
 
-    /// The target of sample `k`: the path at the time law's progress at `t_k`.
+    /// The target of sample `k`: the path at the time law's progress at `t_k` (the
+    /// approach's own tip on its samples).
     pub fn target(&self, k: usize) -> Vector3<f64> {
-        let t = self.time(k);
+        if let Some(tip) = self.approach.as_ref().and_then(|a| a.tip(k)) {
+            return tip;
+        }
+        let (k, t) = self.on_path(k);
         match self.law {
             // The paper's own path time, sample by sample.
             TimeLaw::Constant => self.path.at(k, t),
@@ -114,11 +122,50 @@ impl Task {
     /// progress as [`Task::target`].
     pub fn target_orientation(&self, k: usize) -> Option<UnitQuaternion<f64>> {
         let o = self.orientation.as_ref()?;
-        let t = self.time(k);
+        if let Some(frame) = self.approach.as_ref().and_then(|a| a.frame(k)) {
+            return Some(frame);
+        }
+        let (k, t) = self.on_path(k);
         Some(match self.law {
             TimeLaw::Constant => o.at(k, t),
             law => o.at_progress(law.progress(t), self.sample_interval),
         })
+    }
+
+    /// The joints of plan sample `k` when the approach sets them (its samples and the
+    /// path's first, the approach's end), written into `out`.
+    pub(crate) fn approach_joints(&self, k: usize, out: &mut [f64]) -> bool {
+        match &self.approach {
+            Some(a) if k <= a.samples() => {
+                a.joints_at(self.time(k), out);
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// When the path starts (s): the approach's duration, 0 without one.
+    pub fn path_start(&self) -> f64 {
+        self.approach.as_ref().map_or(0.0, |a| a.duration())
+    }
+
+    /// The approach's duration (s) and its samples, when the plan has one.
+    pub(crate) fn approach(&self) -> Option<(f64, usize)> {
+        self.approach.as_ref().map(|a| (a.duration(), a.samples()))
+    }
+
+    /// Plan sample `k` as the path's own sample and time.
+    fn on_path(&self, k: usize) -> (usize, f64) {
+        let k = k - self.approach.as_ref().map_or(0, |a| a.samples());
+        (k, k as f64 * self.sample_interval)
+    }
+
+    /// The share of the path's full speed over the step from sample `k` to `k + 1`
+    /// (0 on the approach).
+    pub(crate) fn speed_share(&self, k: usize) -> f64 {
+        let start = self.path_start();
+        let path_time = |k| (self.time(k) - start).max(0.0);
+        self.law.speed_share(path_time(k), path_time(k + 1))
     }
 
     /// The orientation asked of the path, if any.
@@ -132,21 +179,35 @@ impl Task {
     }
 
     /// The target at any time `t` (held at the end after T), for measuring the motion
-    /// between samples.
+    /// between samples: on the approach, where its move puts the tool.
     pub fn target_at(&self, t: f64) -> Vector3<f64> {
-        self.path
-            .at_progress(self.progress_at(t), self.sample_interval)
+        match self.approach.as_ref().filter(|a| t < a.duration()) {
+            Some(a) => {
+                let mut q = [0.0; crate::kinematics::MAX_JOINTS];
+                let q = &mut q[..self.robot.dof()];
+                a.joints_at(t, q);
+                self.robot.chain().position(q)
+            }
+            None => self
+                .path
+                .at_progress(self.progress_at(t), self.sample_interval),
+        }
     }
 
     /// [`Task::target_at`] at two times, as [`Path::at_progress_pair`] gives them.
     pub fn targets_at(&self, t: [f64; 2]) -> [Vector3<f64>; 2] {
+        if t[0] < self.path_start() {
+            return t.map(|t| self.target_at(t));
+        }
         self.path
             .at_progress_pair(t.map(|t| self.progress_at(t)), self.sample_interval)
     }
 
-    /// The path time at any time `t`, held at the end after T.
+    /// The path time at any time `t`, held at the path's ends outside it.
     fn progress_at(&self, t: f64) -> f64 {
-        self.law.progress(t.clamp(0.0, self.duration()))
+        let start = self.path_start();
+        self.law
+            .progress((t - start).clamp(0.0, self.duration() - start))
     }
 
     /// What the executable motion of this task is held to.
@@ -270,7 +331,8 @@ impl PlanRequest {
                 robot: r,
                 start: q,
                 orientation_band: accept.orientation_band,
-                rest_to_rest: law.is_rest_to_rest(),
+                // An approach brings the tool to the path's start however it starts.
+                rest_to_rest: law.is_rest_to_rest() && self.approach.is_none(),
             }),
             _ => None,
         };
@@ -331,11 +393,23 @@ impl PlanRequest {
             orientation,
             redundancy,
             warnings: Vec::new(),
+            approach: None,
         };
         // What needs the whole task is checked once every field is valid.
         let mut p = Problems::default();
-        feasibility::check(&mut p, &task, self.initial_joints.is_some());
+        let start_given = self.initial_joints.is_some();
+        feasibility::check(&mut p, &task, start_given, self.approach.is_some());
         p.finish()?;
+        if let Some(req) = &self.approach {
+            let mut p = Problems::default();
+            let approach = approach::prepare(&mut p, &task, req.duration, limits);
+            p.finish()?;
+            if let Some(a) = &approach {
+                task.samples += a.samples();
+                task.steady_state_from += a.duration();
+            }
+            task.approach = approach;
+        }
         task.warnings = feasibility::unit_warnings(&task);
         Ok(task)
     }

@@ -227,7 +227,7 @@ pub(crate) fn validate_orientation(
             p.push(
                 AT,
                 format!(
-                    "under the rest_to_rest time law the plan starts at rest on the path, but the first target orientation is {:.3}° from the start configuration's (orientation_band {orientation_band} rad): start from a configuration with that orientation, use type 'hold', or use timing {{\"law\": \"constant\"}}, whose first samples may converge",
+                    "under the rest_to_rest time law the plan starts at rest on the path, but the first target orientation is {:.3}° from the start configuration's (orientation_band {orientation_band} rad): start from a configuration with that orientation, use type 'hold', ask an \"approach\" to it, or use timing {{\"law\": \"constant\"}}, whose first samples may converge",
                     off.to_degrees()
                 ),
             );

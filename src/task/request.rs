@@ -53,6 +53,23 @@ pub struct PlanRequest {
     /// bands; default nothing (the solver's own choice).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub redundancy: Option<RedundancyRequest>,
+    /// A rest-to-rest move from `initial_joints` to the path's first pose, prepended to
+    /// the plan, so that a start off the path need not be one on it. The path then runs
+    /// from the approach's end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach: Option<ApproachRequest>,
+}
+
+/// The approach to the path's first pose.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct ApproachRequest {
+    /// How long the approach takes (s), rounded up to a whole number of sample
+    /// intervals; default the shortest within every limit. A duration shorter than that
+    /// is refused, naming the shortest.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
 }
 
 /// The time law of the path's progress.

@@ -46,11 +46,27 @@ impl VelocityProfile {
     /// The highest each joint's limit in force ever gets: `min((h + |w|)·scale_i,
     /// max_speed_i)` (rad/s or m/s).
     pub fn highest(&self) -> Vec<f64> {
-        let peak = self.h + self.w.abs();
+        self.at_phi(self.h + self.w.abs())
+    }
+
+    /// The lowest each joint's limit in force ever gets, `min((h − |w|)·scale_i,
+    /// max_speed_i)`: what a move that may run at any time must keep to.
+    pub fn lowest(&self) -> Vec<f64> {
+        // Validation keeps h − |w| positive, except that ω = 0 holds φ at h.
+        let floor = if self.omega == 0.0 {
+            self.h
+        } else {
+            self.h - self.w.abs()
+        };
+        self.at_phi(floor)
+    }
+
+    /// Each joint's limit when φ is `phi`.
+    fn at_phi(&self, phi: f64) -> Vec<f64> {
         self.scale
             .iter()
             .zip(&self.caps)
-            .map(|(s, cap)| cap.map_or(peak * s, |c| (peak * s).min(c)))
+            .map(|(s, cap)| cap.map_or(phi * s, |c| (phi * s).min(c)))
             .collect()
     }
 

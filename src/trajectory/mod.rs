@@ -21,8 +21,8 @@ mod wire;
 
 pub use execution::{Execution, NotExecutable, PATH_TOLERANCE};
 pub use stored::{STORED_FORMAT, StoredError};
+pub use summary::{ApproachSummary, OrientationErrors, SteadyState, Summary};
 pub(crate) use summary::{Counters, MotionFigures};
-pub use summary::{OrientationErrors, SteadyState, Summary};
 pub use wire::{JointSampleBody, MotionBody, PlanBody, SampleBody, SummaryBody};
 
 use crate::motion::{MotionSpec, SampleSource, State};
@@ -66,6 +66,10 @@ pub struct Trajectory {
     /// above (`stored.rs`).
     #[serde(skip)]
     execution: Execution,
+    /// The approach before the path, when the plan has one; the store keeps it after
+    /// the verdict.
+    #[serde(skip)]
+    approach: Option<ApproachSummary>,
 }
 
 /// What the plan loop knows when it starts.
@@ -111,6 +115,7 @@ impl Trajectory {
             summary: Summary::default(),
             warnings: Vec::new(),
             execution: Execution::EXECUTABLE,
+            approach: None,
         }
     }
 
@@ -279,6 +284,16 @@ impl Trajectory {
     /// Sets the verdict on the motion.
     pub(crate) fn set_execution(&mut self, execution: Execution) {
         self.execution = execution;
+    }
+
+    /// The approach before the path, when the plan has one.
+    pub fn approach(&self) -> Option<&ApproachSummary> {
+        self.approach.as_ref()
+    }
+
+    /// Records the approach before the path.
+    pub(crate) fn set_approach(&mut self, approach: Option<ApproachSummary>) {
+        self.approach = approach;
     }
 
     /// Adds a warning for the user (e.g. from a layer that could not store the plan).

@@ -4,14 +4,16 @@
 
 use super::{Execution, Trajectory};
 
-/// The encoding this build writes: format 3, postcard of [`Trajectory`]'s fields and
-/// then its [`Execution`]. It also reads format 2 (the same fields, no verdict) and
-/// format 1, which had no orientation columns either (`stored_v1.rs`); their motion is
-/// made again with this build's pieces, and their verdict is that motion's.
-pub const STORED_FORMAT: u32 = 3;
+/// The encoding this build writes: format 4, postcard of [`Trajectory`]'s fields, then
+/// its [`Execution`], then its approach. It also reads format 3 (no approach after the
+/// verdict), format 2 (the same fields, no verdict) and format 1, which had no
+/// orientation columns either (`stored_v1.rs`); the motion of formats 1 and 2 is made
+/// again with this build's pieces, and their verdict is that motion's.
+pub const STORED_FORMAT: u32 = 4;
 /// The earlier encodings this build still reads.
 const FORMAT_1: u32 = 1;
 const FORMAT_2: u32 = 2;
+const FORMAT_3: u32 = 3;
 
 /// Why stored bytes are not a trajectory.
 #[derive(Debug, thiserror::Error)]
@@ -31,7 +33,7 @@ impl Trajectory {
     /// The trajectory in the store's encoding ([`STORED_FORMAT`]).
     pub fn to_stored(&self) -> Vec<u8> {
         // Encoding plain vectors, strings and numbers into memory cannot fail.
-        postcard::to_stdvec(&(self, &self.execution)).unwrap_or_default()
+        postcard::to_stdvec(&(self, &self.execution, &self.approach)).unwrap_or_default()
     }
 
     /// Reads what [`Trajectory::to_stored`] wrote in `format`, checking that every column
@@ -40,6 +42,11 @@ impl Trajectory {
     pub fn from_stored(format: u32, bytes: &[u8]) -> Result<Self, StoredError> {
         let (mut t, execution): (Trajectory, Option<Execution>) = match format {
             STORED_FORMAT => {
+                let (mut t, execution, approach): (Trajectory, _, _) = postcard::from_bytes(bytes)?;
+                t.approach = approach;
+                (t, Some(execution))
+            }
+            FORMAT_3 => {
                 let (t, execution) = postcard::from_bytes(bytes)?;
                 (t, Some(execution))
             }
@@ -123,6 +130,23 @@ mod tests {
         let back = Trajectory::from_stored(STORED_FORMAT, &refused.to_stored()).expect("decode");
         assert_eq!(back.execution(), refused.execution());
         assert!(!back.execution().executable);
+    }
+
+    #[test]
+    fn a_plan_keeps_its_approach_and_one_of_format_3_reads_back_without_one() {
+        let mut t = planned();
+        let approach = super::super::ApproachSummary {
+            duration: 1.25,
+            samples: 25,
+        };
+        t.set_approach(Some(approach));
+        let back = Trajectory::from_stored(STORED_FORMAT, &t.to_stored()).expect("decode");
+        assert_eq!(back.approach(), Some(&approach));
+        // Format 3 is the fields and the verdict, with nothing after them.
+        let bytes = postcard::to_stdvec(&(&t, &t.execution)).expect("encode");
+        let back = Trajectory::from_stored(FORMAT_3, &bytes).expect("decode");
+        assert_eq!(back.approach(), None);
+        assert_eq!(back.execution(), t.execution());
     }
 
     #[test]

@@ -104,6 +104,7 @@ impl From<TrajectoryV1> for Trajectory {
             },
             warnings: v.warnings,
             execution: super::Execution::EXECUTABLE,
+            approach: None,
         };
         t.summary.min_limit_margin = t.min_limit_margin();
         t.summary.joint_travel = t.joint_travel();

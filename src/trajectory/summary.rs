@@ -5,6 +5,17 @@
 use super::Trajectory;
 use serde::{Deserialize, Serialize};
 
+/// The approach a plan starts with: the move from the start configuration to the
+/// path's first pose, before the path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "server", derive(utoipa::ToSchema))]
+pub struct ApproachSummary {
+    /// How long it takes (s); the path starts then.
+    pub duration: f64,
+    /// Samples before the path's first.
+    pub samples: u64,
+}
+
 /// Figures of merit over a whole trajectory.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "server", derive(utoipa::ToSchema))]

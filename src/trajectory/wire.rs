@@ -2,7 +2,7 @@
 //! serialise without copying them, and (with the `server` feature) document themselves
 //! in the OpenAPI document with the same fields.
 
-use super::{Execution, Summary, Trajectory};
+use super::{ApproachSummary, Execution, Summary, Trajectory};
 use crate::robot::Unit;
 use crate::solve::Algorithm;
 use serde::ser::SerializeSeq;
@@ -65,6 +65,10 @@ pub struct SummaryBody<'a> {
     /// The figures of merit.
     #[serde(flatten)]
     pub figures: &'a Summary,
+    /// The move to the path's first pose before the path, when the request asked an
+    /// approach; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub approach: Option<&'a ApproachSummary>,
 }
 
 /// The limits the executable motion keeps (the robot's, scaled by the request), and the
@@ -231,6 +235,7 @@ impl Trajectory {
         SummaryBody {
             execution: &self.execution,
             figures: &self.summary,
+            approach: self.approach.as_ref(),
         }
     }
 

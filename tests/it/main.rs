@@ -4,6 +4,7 @@
 //! OpenAPI document, the command line, the binary's start and stop, the module layering,
 //! the dashboard in headless Chromium, and a client generated from the OpenAPI document.
 
+mod approach;
 mod cli;
 mod comparison;
 mod dashboard;

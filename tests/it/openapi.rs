@@ -118,20 +118,18 @@ fn trajectory_schema_matches_a_real_response() {
     );
 }
 
-/// `schema` with the members of an `allOf` of references merged into one object's
-/// `properties` and `required`, as a `#[serde(flatten)]` serialises them.
+/// `schema` with the members of an `allOf` (references and inline objects) merged into
+/// one object's `properties` and `required`, as a `#[serde(flatten)]` serialises them.
 fn merged(schemas: &Value, schema: &Value) -> Value {
     let Some(parts) = schema["allOf"].as_array() else {
         return schema.clone();
     };
     let (mut properties, mut required) = (serde_json::Map::new(), Vec::new());
     for part in parts {
-        let name = part["$ref"]
-            .as_str()
-            .expect("allOf of $refs")
-            .rsplit('/')
-            .next();
-        let part = merged(schemas, &schemas[name.expect("name")]);
+        let part = match part["$ref"].as_str() {
+            Some(r) => merged(schemas, &schemas[r.rsplit('/').next().expect("name")]),
+            None => merged(schemas, part),
+        };
         properties.extend(part["properties"].as_object().expect("properties").clone());
         required.extend(part["required"].as_array().cloned().unwrap_or_default());
     }

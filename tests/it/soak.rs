@@ -10,7 +10,8 @@
 //! CI runs [`CI_CASES`] short ones. The soak proper is
 //! `cargo test --release soak_10000 -- --ignored --nocapture` (`BASPLAN_SOAK_CASES` and
 //! `BASPLAN_SOAK_SEED` change its count and its draw, `BASPLAN_SOAK_SECONDS` bounds its
-//! time; durations up to 400 s); both print the count of each outcome.
+//! time, `BASPLAN_TEST_TIMEOUT_S` its clients' patience; durations up to 400 s); both
+//! print the count of each outcome.
 
 use crate::motion::ndjson_setpoints;
 use crate::support::api::client;

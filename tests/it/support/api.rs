@@ -4,11 +4,10 @@ use super::server::Server;
 use reqwest::StatusCode;
 use reqwest::blocking::{Client, Response};
 use serde_json::Value;
-use std::time::Duration;
 
 pub fn client() -> Client {
     Client::builder()
-        .timeout(Duration::from_secs(60))
+        .timeout(super::stream_client::answer_timeout())
         .build()
         .expect("client")
 }

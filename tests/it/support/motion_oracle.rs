@@ -68,14 +68,23 @@ fn divided(a: Diff, b: Diff, span: f64) -> Diff {
 /// Checks the setpoints of one whole stream (from seq 0 to the final one) of a plan of
 /// `request` on `arm`, and returns what it measured. Panics, naming the setpoint and the
 /// joint, at the first limit broken.
+///
+/// A request with an `approach` must give its `duration` (the plan's, from its summary):
+/// the path runs from then on, and before it only the limits are checked.
 pub fn assert_motion(request: &Value, arm: &Arm, setpoints: &[Value]) -> MotionChecked {
     let ts = request["sample_interval"].as_f64().expect("Ts");
-    let duration = request["duration"].as_f64().expect("T");
+    let path_start = request.get("approach").map_or(0.0, |a| {
+        a["duration"]
+            .as_f64()
+            .expect("the approach's duration, from the plan")
+    });
+    let duration = path_start + request["duration"].as_f64().expect("T");
     let steps = (duration / ts).round() as usize;
-    let steady_from = request
-        .get("steady_state_from")
-        .and_then(Value::as_f64)
-        .unwrap_or(duration / 5.0);
+    let steady_from = path_start
+        + request
+            .get("steady_state_from")
+            .and_then(Value::as_f64)
+            .unwrap_or((duration - path_start) / 5.0);
     let dyn_limits = dynamic_limits(request, arm);
     let dof = arm.limits.len();
     assert!(
@@ -237,8 +246,8 @@ pub fn assert_motion(request: &Value, arm: &Arm, setpoints: &[Value]) -> MotionC
             );
         }
     }
-    for m in 0..=last {
-        let tm = t[m].min(duration);
+    for m in (0..=last).filter(|&m| t[m] >= path_start - 1e-9) {
+        let tm = (t[m] - path_start).clamp(0.0, duration - path_start);
         let k = ((tm / ts).round() as usize).min(steps);
         let deviation = (arm.position(&q[m]) - target(request, k, tm)).norm();
         checked.path_deviation = checked.path_deviation.max(deviation);

@@ -49,7 +49,7 @@ pub fn request_on(
     body: Option<&str>,
 ) -> StreamResponse {
     tcp.set_nodelay(true).expect("nodelay");
-    tcp.set_read_timeout(Some(Duration::from_secs(60)))
+    tcp.set_read_timeout(Some(answer_timeout()))
         .expect("timeout");
     let mut req = format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n");
     for (k, v) in headers {
@@ -191,4 +191,14 @@ impl StreamResponse {
             return Some((id, value, at));
         }
     }
+}
+
+/// How long a test's client waits for an answer or the next bytes of a stream: 60 s, or
+/// `BASPLAN_TEST_TIMEOUT_S` (a long soak on a machine busy with other work).
+pub fn answer_timeout() -> Duration {
+    let seconds = std::env::var("BASPLAN_TEST_TIMEOUT_S")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60);
+    Duration::from_secs(seconds)
 }
