@@ -262,6 +262,10 @@ pub(crate) struct ServeArgs {
     /// Largest WebSocket window of unacknowledged setpoints.
     #[arg(long, env = "BASPLAN_STREAM_MAX_WINDOW", default_value_t = server_defaults().streams.max_window)]
     pub(crate) stream_max_window: u64,
+    /// Most time (s) a WebSocket gateway may hold a stream; then the stream ends with
+    /// an `abort` (`held_too_long`) and frees its slot.
+    #[arg(long, env = "BASPLAN_STREAM_MAX_HOLD_S", default_value_t = server_defaults().streams.max_hold.as_secs_f64())]
+    pub(crate) stream_max_hold_s: f64,
     /// Socket send buffer (bytes) of a stream's connection, so that a stalled gateway is
     /// seen within a fraction of a second; 0 leaves the kernel's automatic sizing.
     #[arg(long, env = "BASPLAN_STREAM_SEND_BUFFER_BYTES", default_value_t = server_defaults().connections.stream_send_buffer)]
@@ -330,6 +334,7 @@ impl ServeArgs {
                 max_lag: seconds("stream-max-lag-s", self.stream_max_lag_s)?,
                 default_lead: seconds("stream-lead-s", self.stream_lead_s)?,
                 max_window: self.stream_max_window,
+                max_hold: seconds("stream-max-hold-s", self.stream_max_hold_s)?,
                 ..defaults.streams
             },
             urdf_workers: usize::from(self.urdf_workers),

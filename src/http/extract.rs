@@ -32,7 +32,7 @@ impl FromJsonValue for PlanRequest {
 /// A JSON body of type `T`, parsed but not yet validated against the robot library.
 pub struct Body<T>(pub T);
 
-impl<T: FromJsonValue> FromRequest<AppState> for Body<T> {
+impl<T: FromJsonValue + Send + 'static> FromRequest<AppState> for Body<T> {
     type Rejection = Problem;
 
     async fn from_request(req: Request, state: &AppState) -> Result<Self, Problem> {
@@ -73,19 +73,29 @@ impl<T: FromJsonValue> FromRequest<AppState> for Body<T> {
                     format!("the body could not be read: {e}"),
                 )
             })?;
-        let value = crate::json::parse(&bytes).map_err(|e| match e {
-            JsonError::Syntax(e) => Problem::new(
-                ProblemType::MalformedJson,
-                format!("the body is not valid JSON: {e}"),
-            ),
-            JsonError::DuplicateKey { pointer, key } => {
-                Problem::validation(ValidationError::one(pointer, duplicate_key(&key)))
-            }
-        })?;
-        T::from_json_value(&value)
-            .map(Body)
-            .map_err(|e| Problem::validation(super::shape::all_errors(T::SCHEMA, &value, e)))
+        // Parsing and listing shape errors is work in proportion to the body: it runs
+        // on a blocking thread, never on the runtime's, so that no body delays a probe
+        // or a stream.
+        tokio::task::spawn_blocking(move || read_body::<T>(&bytes))
+            .await
+            .unwrap_or_else(|e| Err(Problem::internal(format!("reading the body failed: {e}"))))
     }
+}
+
+/// The body `bytes` as JSON, then as `T`, or the problem with every shape error listed.
+fn read_body<T: FromJsonValue>(bytes: &[u8]) -> Result<Body<T>, Problem> {
+    let value = crate::json::parse(bytes).map_err(|e| match e {
+        JsonError::Syntax(e) => Problem::new(
+            ProblemType::MalformedJson,
+            format!("the body is not valid JSON: {e}"),
+        ),
+        JsonError::DuplicateKey { pointer, key } => {
+            Problem::validation(ValidationError::one(pointer, duplicate_key(&key)))
+        }
+    })?;
+    T::from_json_value(&value)
+        .map(Body)
+        .map_err(|e| Problem::validation(super::shape::all_errors(T::SCHEMA, &value, e)))
 }
 
 /// `application/json` or any `application/*+json`, with or without parameters.

@@ -144,8 +144,9 @@ fn gauge(registry: &Registry, name: &str, help: &str) -> prometheus::Result<IntG
 }
 
 impl Metrics {
-    /// Counts one request by route template, method and status.
-    pub fn record_request(&self, route: &str, method: &str, status: u16) {
+    /// Counts one request by route template, method and status. Every label takes a
+    /// bounded set of values: a template, a known method or `other`, a status code.
+    pub fn record_request(&self, route: &str, method: &'static str, status: u16) {
         self.requests
             .with_label_values(&[route, method, &status.to_string()])
             .inc();
@@ -186,7 +187,7 @@ impl Metrics {
         self.setpoints_sent.inc_by(n);
     }
     /// A stream ended: `end` when complete, `consumer_gone`, or its abort reason.
-    pub fn stream_ended(&self, how: &str) {
+    pub fn stream_ended(&self, how: &'static str) {
         self.stream_ends.with_label_values(&[how]).inc();
     }
 
@@ -195,7 +196,7 @@ impl Metrics {
         self.connections_open.set(n as i64);
     }
     /// A connection closed or refused by the server, and why.
-    pub fn connection_closed(&self, why: &str) {
+    pub fn connection_closed(&self, why: &'static str) {
         self.connection_closes.with_label_values(&[why]).inc();
     }
 
@@ -232,16 +233,20 @@ impl Drop for GaugeGuard {
 struct RequestCount {
     metrics: std::sync::Arc<Metrics>,
     route: String,
-    method: String,
+    method: &'static str,
     answered: bool,
 }
 
-impl Drop for RequestCount {
-    fn drop(&mut self) {
-        if !self.answered {
-            self.metrics.record_request(&self.route, &self.method, 499);
-        }
-    }
+/// The `method` label of a request: its method when HTTP defines it, else `other`, so
+/// that requests with made-up methods cannot grow the label set.
+fn method_label(method: &axum::http::Method) -> &'static str {
+    const DEFINED: [&str; 9] = [
+        "GET", "HEAD", "POST", "PUT", "DELETE", "CONNECT", "OPTIONS", "TRACE", "PATCH",
+    ];
+    DEFINED
+        .into_iter()
+        .find(|m| *m == method.as_str())
+        .unwrap_or("other")
 }
 
 /// Middleware: counts every request by route template, method and status.
@@ -257,7 +262,7 @@ pub async fn count_requests(
     let mut count = RequestCount {
         metrics,
         route,
-        method: req.method().as_str().to_owned(),
+        method: method_label(req.method()),
         answered: false,
     };
     let resp = next.run(req).await;
@@ -290,5 +295,12 @@ mod tests {
         ] {
             assert!(text.contains(needle), "{needle} missing from\n{text}");
         }
+    }
+
+    #[test]
+    fn made_up_methods_share_one_label() {
+        let made_up = axum::http::Method::from_bytes(b"QWERTYUIOPAS").expect("token");
+        assert_eq!(method_label(&made_up), "other");
+        assert_eq!(method_label(&axum::http::Method::PATCH), "PATCH");
     }
 }

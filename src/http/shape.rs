@@ -8,8 +8,10 @@
 //! validation, which lists them all once the shapes are right. Reading the served
 //! document keeps the two in step: a request the schema accepts is one this walk accepts.
 
+use super::problem::MAX_LISTED_ERRORS;
 use crate::validation::{FieldError, ValidationError};
 use serde_json::{Map, Value};
+use std::collections::HashSet;
 use std::sync::OnceLock;
 
 /// The document's component schemas, built once.
@@ -21,8 +23,10 @@ fn components() -> &'static Value {
     })
 }
 
-/// `error` (the core's first error) and every other shape error of `value` against the
-/// component `schema`, at most one per pointer, the core's first.
+/// `error` (the core's first error) and the other shape errors of `value` against the
+/// component `schema`, at most one per pointer, the core's first, and no more than an
+/// answer lists ([`MAX_LISTED_ERRORS`]): the walk stops there, so that a body of a
+/// million wrong values costs what a hundred do.
 pub(crate) fn all_errors(schema: &str, value: &Value, error: ValidationError) -> ValidationError {
     let mut errors = error.errors;
     let walk = Walk {
@@ -30,12 +34,21 @@ pub(crate) fn all_errors(schema: &str, value: &Value, error: ValidationError) ->
     };
     let mut found = Vec::new();
     walk.check(&reference(schema), value, "", &mut found);
+    let mut seen: HashSet<String> = errors.iter().map(|e| e.pointer.clone()).collect();
     for e in found {
-        if !errors.iter().any(|known| known.pointer == e.pointer) {
+        if errors.len() >= MAX_LISTED_ERRORS {
+            break;
+        }
+        if seen.insert(e.pointer.clone()) {
             errors.push(e);
         }
     }
     ValidationError { errors }
+}
+
+/// Whether a walk has found as many errors as an answer lists.
+fn full(out: &[FieldError]) -> bool {
+    out.len() >= MAX_LISTED_ERRORS
 }
 
 fn reference(name: &str) -> Value {
@@ -60,6 +73,9 @@ impl Walk<'_> {
 
     /// Appends to `out` every shape error of `value` at `pointer`.
     fn check(&self, schema: &Value, value: &Value, pointer: &str, out: &mut Vec<FieldError>) {
+        if full(out) {
+            return;
+        }
         let schema = self.resolve(schema);
         let push = |out: &mut Vec<FieldError>, at: String, message: String| {
             out.push(FieldError {
@@ -104,6 +120,9 @@ impl Walk<'_> {
                 }
                 if let Some(item) = schema.get("items") {
                     for (i, v) in items.iter().enumerate() {
+                        if full(out) {
+                            break;
+                        }
                         self.check(item, v, &format!("{pointer}/{i}"), out);
                     }
                 }
@@ -120,6 +139,12 @@ impl Walk<'_> {
         out: &mut Vec<FieldError>,
     ) {
         let properties = schema["properties"].as_object();
+        let listed = properties.map_or(String::new(), |p| {
+            p.keys()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        });
         for name in schema["required"].as_array().into_iter().flatten() {
             if let Some(name) = name.as_str()
                 && !members.contains_key(name)
@@ -131,6 +156,9 @@ impl Walk<'_> {
             }
         }
         for (name, v) in members {
+            if full(out) {
+                return;
+            }
             let at = format!("{pointer}/{}", escape(name));
             match (
                 properties.and_then(|p| p.get(name)),
@@ -139,14 +167,7 @@ impl Walk<'_> {
                 (Some(s), _) => self.check(s, v, &at, out),
                 (None, Value::Bool(false)) => out.push(FieldError {
                     pointer: at,
-                    message: format!(
-                        "is not a member here; expected one of {}",
-                        properties.map_or(String::new(), |p| p
-                            .keys()
-                            .map(|k| format!("`{k}`"))
-                            .collect::<Vec<_>>()
-                            .join(", "))
-                    ),
+                    message: format!("is not a member here; expected one of {listed}"),
                 }),
                 (None, extra @ Value::Object(_)) => self.check(extra, v, &at, out),
                 (None, _) => {}

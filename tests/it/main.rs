@@ -5,6 +5,7 @@
 //! the dashboard in headless Chromium, and a client generated from the OpenAPI document.
 
 mod approach;
+mod attack;
 mod cli;
 mod comparison;
 mod dashboard;

@@ -601,6 +601,40 @@ fn websocket_ack_window_hold_resume_and_stop() {
 }
 
 #[test]
+fn a_hold_longer_than_the_bound_ends_the_stream_and_frees_its_slot() {
+    let server = Server::start(Config {
+        streams: StreamConfig {
+            max_hold: Duration::from_millis(500),
+            ..StreamConfig::default()
+        },
+        ..config()
+    });
+    let (id, _) = stored_plan(&server, &kuka(10.0));
+    let url = format!(
+        "ws://{}/v1/plans/{id}/ws?pace=asap&interval=0.01&window=5",
+        server.addr
+    );
+    with_socket(&url, |mut ws, _| async move {
+        read_setpoints(&mut ws, 5).await;
+        ws.send(Message::Text(r#"{"type":"hold"}"#.into()))
+            .await
+            .expect("hold");
+        let held = next_json(&mut ws, Duration::from_secs(10)).await;
+        assert_eq!(held.expect("held")["type"], "held");
+        let abort = next_json(&mut ws, Duration::from_secs(10))
+            .await
+            .expect("abort");
+        assert_eq!(abort["type"], "abort", "{abort}");
+        assert_eq!(abort["reason"], "held_too_long", "{abort}");
+        assert_eq!(abort["seq"], 4, "{abort}");
+    });
+    server.wait_until("the held stream ended", |s| {
+        s.metric_with("basplan_streams_ended_total", "how=\"held_too_long\"") == 1.0
+            && s.metric("basplan_streams_open") == 0.0
+    });
+}
+
+#[test]
 fn websocket_resumes_after_last_event_id_and_ends_at_rest() {
     let server = Server::start(stream_config());
     let (id, _) = stored_plan(&server, &kuka(1.0));

@@ -222,6 +222,7 @@ impl Stream {
         let rules = Rules {
             options,
             max_lag: lag,
+            max_hold: self.config.max_hold,
             first_of_connection: self.cursor.next_seq(),
         };
         // A stored plan's stream starts its clock with its header; a live one with its
@@ -326,13 +327,13 @@ impl Stream {
                 }),
             },
             Control::Hold => {
-                flow.held = true;
+                flow.held_since.get_or_insert_with(Instant::now);
                 Some(Event::Held {
                     seq: flow.sent_last,
                 })
             }
-            Control::Resume if flow.held => {
-                flow.held = false;
+            Control::Resume if flow.held_since.is_some() => {
+                flow.held_since = None;
                 flow.anchor = None;
                 flow.pending_since = None;
                 Some(Event::Resumed {

@@ -26,6 +26,8 @@ pub enum AbortReason {
     Stopped,
     /// The plan being streamed failed (time limit, internal error).
     PlanFailed,
+    /// The gateway held the stream for longer than the server's hold bound.
+    HeldTooLong,
 }
 
 impl AbortReason {

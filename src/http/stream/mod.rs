@@ -39,6 +39,9 @@ pub struct StreamConfig {
     pub default_lead: Duration,
     /// Largest WebSocket window of unacknowledged setpoints.
     pub max_window: u64,
+    /// Most time a WebSocket gateway may hold a stream: then it gets an `abort`
+    /// (`held_too_long`) and the stream's slot is freed.
+    pub max_hold: Duration,
 }
 
 impl Default for StreamConfig {
@@ -54,6 +57,7 @@ impl Default for StreamConfig {
             // stalls and is a gateway buffer of 500 setpoints at 1 ms.
             default_lead: Duration::from_millis(500),
             max_window: 100_000,
+            max_hold: Duration::from_secs(300),
         }
     }
 }

@@ -15,8 +15,8 @@ use tokio::time::Instant;
 /// Flow state of one connection.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Flow {
-    /// The gateway said `hold`.
-    pub held: bool,
+    /// Since when the gateway holds the stream (`hold`, not yet `resume`).
+    pub held_since: Option<Instant>,
     /// The last setpoint the gateway acknowledged (WebSocket).
     pub acked: Option<u64>,
     /// The last setpoint sent.
@@ -56,6 +56,8 @@ pub(crate) struct Rules {
     pub options: StreamOptions,
     /// Most time a consumer may take to take an event.
     pub max_lag: Duration,
+    /// Most time a gateway may hold the stream before it ends.
+    pub max_hold: Duration,
     /// The first sequence number this connection sends.
     pub first_of_connection: u64,
 }
@@ -91,8 +93,18 @@ pub(crate) fn decide(flow: &mut Flow, batch: Batch, rules: &Rules, now: Instant)
         }
         return Step::Wait { until: due };
     }
-    if flow.held {
-        return Step::Wait { until: None };
+    if let Some(since) = flow.held_since {
+        let until = since + rules.max_hold;
+        if now >= until {
+            return Step::Abort(
+                AbortReason::HeldTooLong,
+                format!(
+                    "the stream was held for longer than the hold bound of {} s (--stream-max-hold-s)",
+                    rules.max_hold.as_secs_f64()
+                ),
+            );
+        }
+        return Step::Wait { until: Some(until) };
     }
     let send_at = scheduled.unwrap_or(now);
     if now < send_at {
@@ -139,6 +151,7 @@ mod tests {
                 after: None,
             },
             max_lag: Duration::from_secs(2),
+            max_hold: Duration::from_secs(60),
             first_of_connection: 0,
         }
     }
@@ -234,15 +247,23 @@ mod tests {
     }
 
     #[test]
-    fn held_streams_send_nothing() {
+    fn held_streams_send_nothing_until_the_hold_bound_ends_them() {
         let r = rules(Pace::Asap, u64::MAX);
+        let since = Instant::now();
         let mut flow = Flow {
-            held: true,
+            held_since: Some(since),
             ..Flow::default()
         };
+        let until = since + r.max_hold;
         assert_eq!(
-            decide(&mut flow, batch(0, 0.0, true), &r, Instant::now()),
-            Step::Wait { until: None }
+            decide(&mut flow, batch(0, 0.0, true), &r, since + MS),
+            Step::Wait { until: Some(until) }
         );
+        match decide(&mut flow, batch(0, 0.0, true), &r, until) {
+            Step::Abort(AbortReason::HeldTooLong, detail) => {
+                assert!(detail.contains("--stream-max-hold-s"), "{detail}")
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }
