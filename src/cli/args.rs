@@ -3,7 +3,7 @@
 
 use basplan::Limits;
 use basplan::compare::{CompareOptions, Sweep, SweepParameter};
-use basplan::http::{self, StoreBounds};
+use basplan::http::{self, StoreBounds, Token};
 use basplan::solve::Algorithm;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use serde::Deserialize as _;
@@ -324,7 +324,11 @@ impl ServeArgs {
             store_url: self.store.clone(),
             solve_timeout: seconds("solve-timeout-s", self.solve_timeout_s)?,
             body_timeout: seconds("body-timeout-s", self.body_timeout_s)?,
-            token: self.token.clone().filter(|t| !t.is_empty()),
+            token: self
+                .token
+                .clone()
+                .filter(|t| !t.is_empty())
+                .map(Token::from),
             cors_origins: self.cors_origins.clone(),
             grace: seconds("grace-s", self.grace_s)?,
             streams: http::StreamConfig {

@@ -8,10 +8,40 @@ use axum::http::{HeaderValue, header};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
+/// The bearer token: its `Debug` form never shows it, so that a logged or printed
+/// configuration keeps it secret.
+#[derive(Clone, PartialEq, Eq)]
+pub struct Token(String);
+
+impl Token {
+    /// The token itself, for the comparison.
+    fn expose(&self) -> &str {
+        &self.0
+    }
+}
+
+impl From<String> for Token {
+    fn from(token: String) -> Self {
+        Self(token)
+    }
+}
+
+impl From<&str> for Token {
+    fn from(token: &str) -> Self {
+        Self(token.to_owned())
+    }
+}
+
+impl std::fmt::Debug for Token {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Token(***)")
+    }
+}
+
 /// Middleware: passes requests that carry `Authorization: Bearer <token>` when a token
 /// is configured; answers 401 otherwise. Without a token everything passes.
 pub async fn require_token(State(st): State<AppState>, req: Request, next: Next) -> Response {
-    let Some(expected) = st.config.token.as_deref() else {
+    let Some(expected) = st.config.token.as_ref().map(Token::expose) else {
         return next.run(req).await;
     };
     let given = req
@@ -50,7 +80,15 @@ fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::constant_time_eq;
+    use super::{Token, constant_time_eq};
+
+    #[test]
+    fn the_debug_form_hides_the_token() {
+        assert_eq!(
+            format!("{:?}", Some(Token::from("s3cret"))),
+            "Some(Token(***))"
+        );
+    }
 
     #[test]
     fn compares_whole_tokens() {

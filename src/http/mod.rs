@@ -19,6 +19,7 @@ mod shape;
 mod store;
 mod stream;
 
+pub use auth::Token;
 pub use connections::ConnectionLimits;
 pub use problem::{PROBLEM_JSON, Problem, ProblemType};
 pub use store::{StoreBounds, StoreUrl};
@@ -66,7 +67,7 @@ pub struct Config {
     /// Longest pause while a client sends its body.
     pub body_timeout: Duration,
     /// Bearer token required on `/v1/*`; `None` leaves the API open.
-    pub token: Option<String>,
+    pub token: Option<Token>,
     /// Origins allowed by CORS; empty sends no CORS headers.
     pub cors_origins: Vec<String>,
     /// How long open requests may finish after a shutdown signal.

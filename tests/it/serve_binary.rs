@@ -145,3 +145,22 @@ fn a_bad_robot_file_stops_the_start_and_names_the_file() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_postgresql_password_given_as_a_parameter_never_shows() {
+    // Nothing listens on port 1: the start fails, naming the store.
+    let out = Command::new(env!("CARGO_BIN_EXE_basplan"))
+        .args([
+            "serve",
+            "--bind",
+            "127.0.0.1:0",
+            "--store",
+            "postgres://planner@127.0.0.1:1/plans?password=hunter2&connect_timeout=2",
+        ])
+        .output()
+        .expect("run");
+    assert!(!out.status.success());
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(text.contains("password=***"), "{text}");
+    assert!(!text.contains("hunter2"), "{text}");
+}

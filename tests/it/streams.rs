@@ -299,11 +299,12 @@ fn plan_as_you_stream_then_replay_the_stored_plan() {
         Some(&body),
     );
     assert_eq!(resp.status, 201);
-    let location = resp.header("location").expect("location").to_owned();
+    // No Location: the plan does not exist until the stream ends.
+    assert_eq!(resp.header("location"), None);
     let (_, header, _) = resp.event().expect("header");
     assert_eq!(header["type"], "header");
     let id = header["plan_id"].as_str().expect("id").to_owned();
-    assert_eq!(location, format!("/v1/plans/{id}"));
+    let location = format!("/v1/plans/{id}");
     let mut evs = vec![(None, header, Instant::now())];
     evs.extend(events(resp));
     assert_eq!(evs.last().expect("end").1["type"], "end");

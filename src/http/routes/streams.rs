@@ -81,8 +81,10 @@ pub async fn stream_plan(
 /// Validates the plan request, then streams each setpoint as soon as it is planned and
 /// due, paced in real time from the first one (the same events and query parameters as
 /// a stored plan's stream). The finished plan is stored under the header's `plan_id`
-/// (also in `Location`), and can be replayed from there. A setpoint the planner cannot
-/// produce by its due time ends the stream with `abort` (reason `late`).
+/// once the stream ends with `end`, and can be replayed from there; a stream that ends
+/// with `abort` stores nothing. The answer has no `Location`, since the plan does not
+/// exist yet when it starts. A setpoint the planner cannot produce by its due time ends
+/// the stream with `abort` (reason `late`).
 #[utoipa::path(
     post,
     path = "/streams",
@@ -91,8 +93,8 @@ pub async fn stream_plan(
     request_body(content = PlanRequest, content_type = "application/json"),
     responses(
         (status = 201, description = "The stream of the plan being solved, as for a stored plan's \
-            stream (a sequence of `Event`s, SSE or NDJSON); Location names the stored plan",
-            headers(("Location" = String, description = "/v1/plans/{id}")),
+            stream (a sequence of `Event`s, SSE or NDJSON); the header's `plan_id` names the plan \
+            stored once the stream ends with `end`",
             content((String = "text/event-stream"), (String = "application/x-ndjson"))),
         CreateStreamErrors
     ),
@@ -142,11 +144,7 @@ pub async fn create_stream(
         pacer: st.pacer.clone(),
     };
     bound_send_buffer(&st, conn, &stream);
-    let mut resp = body_response(&st, stream, encoding, StatusCode::CREATED);
-    if let Ok(v) = HeaderValue::from_str(&format!("/v1/plans/{id}")) {
-        resp.headers_mut().insert(header::LOCATION, v);
-    }
-    Ok(resp)
+    Ok(body_response(&st, stream, encoding, StatusCode::CREATED))
 }
 
 /// Stream a stored plan over a WebSocket, with flow control.

@@ -3,7 +3,7 @@
 use super::StoreBounds;
 use crate::Trajectory;
 use std::collections::{HashMap, VecDeque};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 #[derive(Debug, Default)]
 struct Inner {
@@ -19,11 +19,16 @@ pub(super) struct Memory {
 }
 
 impl Memory {
+    /// The plans, also after a call that panicked holding them: each call leaves them
+    /// consistent before anything that can panic, so that one fault never turns into
+    /// inserts silently dropped.
+    fn inner(&self) -> MutexGuard<'_, Inner> {
+        self.inner.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
     /// Stores `plan` of `size` bytes (within the byte bound), evicting the oldest first.
     pub(super) fn insert(&self, id: &str, plan: Arc<Trajectory>, size: usize, b: StoreBounds) {
-        let Ok(mut inner) = self.inner.lock() else {
-            return;
-        };
+        let mut inner = self.inner();
         while inner.plans.len() >= b.max_plans || inner.bytes + size > b.max_bytes {
             let Some((old, old_size)) = inner.order.pop_front() else {
                 break;
@@ -37,14 +42,12 @@ impl Memory {
     }
 
     pub(super) fn get(&self, id: &str) -> Option<Arc<Trajectory>> {
-        self.inner.lock().ok()?.plans.get(id).cloned()
+        self.inner().plans.get(id).cloned()
     }
 
     /// The stored plans, newest first, with their ids.
     pub(super) fn list(&self) -> Vec<(String, Arc<Trajectory>)> {
-        let Ok(inner) = self.inner.lock() else {
-            return Vec::new();
-        };
+        let inner = self.inner();
         inner
             .order
             .iter()
@@ -54,10 +57,8 @@ impl Memory {
     }
 
     pub(super) fn usage(&self) -> (usize, usize) {
-        self.inner
-            .lock()
-            .map(|i| (i.plans.len(), i.bytes))
-            .unwrap_or_default()
+        let inner = self.inner();
+        (inner.plans.len(), inner.bytes)
     }
 }
 
@@ -66,4 +67,26 @@ pub fn new_id() -> String {
     use rand::Rng as _;
     let v: u128 = rand::rng().random();
     format!("{v:032x}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_call_that_panicked_holding_the_plans_does_not_lose_later_ones() {
+        let memory = Memory::default();
+        let poisoned = std::panic::catch_unwind(|| {
+            let _held = memory.inner.lock();
+            panic!("a store call panicked");
+        });
+        assert!(poisoned.is_err() && memory.inner.is_poisoned());
+        let bounds = StoreBounds {
+            max_plans: 10,
+            max_bytes: usize::MAX,
+        };
+        memory.insert("after", super::super::tests::plan(), 1, bounds);
+        assert!(memory.get("after").is_some());
+        assert_eq!(memory.usage(), (1, 1));
+    }
 }

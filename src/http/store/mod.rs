@@ -34,8 +34,9 @@ pub struct StoreBounds {
     pub max_bytes: usize,
 }
 
-/// Where plans are kept: `memory`, `sqlite://PATH` or `postgres://…`.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// Where plans are kept: `memory`, `sqlite://PATH` or `postgres://…`. Its `Display`
+/// and `Debug` forms hide a PostgreSQL password.
+#[derive(Clone, PartialEq, Eq)]
 pub enum StoreUrl {
     /// In this process only: lost when it stops.
     Memory,
@@ -71,6 +72,12 @@ impl std::fmt::Display for StoreUrl {
             StoreUrl::Sqlite(p) => write!(f, "sqlite://{}", p.display()),
             StoreUrl::Postgres(url) => f.write_str(&postgresql::redacted(url)),
         }
+    }
+}
+
+impl std::fmt::Debug for StoreUrl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "StoreUrl({self})")
     }
 }
 
@@ -262,7 +269,8 @@ mod tests {
     use super::*;
     use crate::{Limits, PlanRequest, RobotLibrary};
 
-    fn plan() -> Arc<Trajectory> {
+    /// A small plan to store.
+    pub(super) fn plan() -> Arc<Trajectory> {
         let request = PlanRequest::from_json(include_str!("../../../examples/iiwa7-line.json"))
             .expect("request");
         let library = RobotLibrary::built_in().expect("robots");

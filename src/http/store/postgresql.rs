@@ -97,10 +97,14 @@ impl Postgres {
             store: redacted(&self.url),
             detail,
         };
-        let mut slot = self
-            .client
-            .lock()
-            .map_err(|_| failed("a store call panicked".into()))?;
+        let mut slot = self.client.lock().unwrap_or_else(|poisoned| {
+            // A call panicked holding the connection: start again on a fresh one, so
+            // that one fault never makes the store answer 503 for good.
+            let mut slot = poisoned.into_inner();
+            *slot = None;
+            self.client.clear_poison();
+            slot
+        });
         let connect = || Client::connect(&self.url, NoTls).map_err(|e| failed(e.to_string()));
         let mut fresh = false;
         loop {
@@ -243,16 +247,57 @@ fn evict(c: &mut impl GenericClient, bounds: StoreBounds) -> Result<(), postgres
     Ok(())
 }
 
-/// The store's URL without its password, for messages and logs.
+/// The store's URL without its password (in its user part or as a `password` or
+/// `sslpassword` parameter), for messages and logs.
 pub(super) fn redacted(url: &str) -> String {
-    match (url.find("://"), url.rfind('@')) {
-        (Some(scheme), Some(at)) if at > scheme => {
-            let credentials = &url[scheme + 3..at];
-            match credentials.split_once(':') {
-                Some((user, _)) => format!("{}{user}:***{}", &url[..scheme + 3], &url[at..]),
-                None => url.to_owned(),
-            }
+    let (base, query) = match url.split_once('?') {
+        Some((base, query)) => (base, Some(query)),
+        None => (url, None),
+    };
+    let base = match (base.find("://"), base.rfind('@')) {
+        (Some(scheme), Some(at)) if at > scheme => match base[scheme + 3..at].split_once(':') {
+            Some((user, _)) => format!("{}{user}:***{}", &base[..scheme + 3], &base[at..]),
+            None => base.to_owned(),
+        },
+        _ => base.to_owned(),
+    };
+    let Some(query) = query else {
+        return base;
+    };
+    let secret = |key: &str| {
+        ["password", "sslpassword"]
+            .iter()
+            .any(|k| key.eq_ignore_ascii_case(k))
+    };
+    let query: Vec<String> = query
+        .split('&')
+        .map(|pair| match pair.split_once('=') {
+            Some((key, _)) if secret(key) => format!("{key}=***"),
+            _ => pair.to_owned(),
+        })
+        .collect();
+    format!("{base}?{}", query.join("&"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::redacted;
+
+    #[test]
+    fn passwords_never_show_in_the_url_given_back() {
+        for (url, shown) in [
+            ("postgres://u:pw@h/db", "postgres://u:***@h/db"),
+            (
+                "postgres://u@h/db?password=p@ss&sslmode=disable",
+                "postgres://u@h/db?password=***&sslmode=disable",
+            ),
+            (
+                "postgresql://h/db?user=u&PASSWORD=x&sslpassword=y",
+                "postgresql://h/db?user=u&PASSWORD=***&sslpassword=***",
+            ),
+            ("postgres://h/db", "postgres://h/db"),
+        ] {
+            assert_eq!(redacted(url), shown);
         }
-        _ => url.to_owned(),
     }
 }

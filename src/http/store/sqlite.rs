@@ -127,10 +127,17 @@ impl Sqlite {
             store: format!("sqlite://{}", self.path.display()),
             detail,
         };
-        let mut conn = self
-            .conn
-            .lock()
-            .map_err(|_| failed("a store call panicked".into()))?;
+        let mut conn = self.conn.lock().unwrap_or_else(|poisoned| {
+            // A call panicked holding the connection. Its transaction rolled back as it
+            // unwound; roll back anyway should one be open, and go on, so that one fault
+            // never makes the store answer 503 for good.
+            let conn = poisoned.into_inner();
+            if !conn.is_autocommit() {
+                let _ = conn.execute_batch("ROLLBACK");
+            }
+            self.conn.clear_poison();
+            conn
+        });
         f(&mut conn).map_err(|e| failed(e.to_string()))
     }
 
@@ -297,4 +304,37 @@ fn evict(conn: &Connection, bounds: StoreBounds) -> rusqlite::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_call_that_panicked_inside_a_transaction_does_not_break_the_store() {
+        let dir =
+            std::env::temp_dir().join(format!("basplan-sqlite-poison-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let bounds = StoreBounds {
+            max_plans: 10,
+            max_bytes: usize::MAX,
+        };
+        let db = Sqlite::open(&dir.join("plans.sqlite3"), bounds).expect("open");
+        let poisoned = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let _ = db.with(|conn| -> rusqlite::Result<()> {
+                conn.execute_batch("BEGIN")?;
+                panic!("a store call panicked inside its transaction");
+            });
+        }));
+        assert!(poisoned.is_err() && db.conn.is_poisoned());
+        let plan = super::super::tests::plan();
+        db.insert("after", &plan, 1, bounds)
+            .expect("insert after the panic");
+        assert!(db.get("after").expect("get").is_some());
+        drop(db);
+        // The insert was committed, not left in the open transaction.
+        let again = Sqlite::open(&dir.join("plans.sqlite3"), bounds).expect("reopen");
+        assert!(again.get("after").expect("get").is_some());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
