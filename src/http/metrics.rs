@@ -268,7 +268,7 @@ pub async fn count_requests(
     let resp = next.run(req).await;
     count
         .metrics
-        .record_request(&count.route, &count.method, resp.status().as_u16());
+        .record_request(&count.route, count.method, resp.status().as_u16());
     count.answered = true;
     resp
 }
