@@ -237,13 +237,15 @@ fn init_logging(format: LogFormat) {
     }
 }
 
-/// Writes `text` to `out`, or to standard output.
+/// Writes `text` to `out`, or to standard output. A reader of standard output that
+/// stops early (`basplan plan … | head`) is not an error: what it read was written.
 fn write_text(out: Option<PathBuf>, text: &str) -> Result<(), CliError> {
     match out {
         Some(path) => std::fs::write(&path, text).map_err(io_error(path.display())),
-        None => std::io::stdout()
-            .write_all(text.as_bytes())
-            .map_err(io_error("stdout")),
+        None => match std::io::stdout().write_all(text.as_bytes()) {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+            written => written.map_err(io_error("stdout")),
+        },
     }
 }
 

@@ -28,12 +28,16 @@ impl Format {
 
 /// The offer in `offers` (most preferred first) that `accept` rates highest by quality
 /// value, ties going to the earlier offer; `None` when it allows none of them. A missing
-/// or empty `Accept` takes the first offer.
+/// or empty `Accept` takes the first offer. Each offer takes the quality of the most
+/// specific range that matches it (RFC 9110, 12.5.1): `text/csv` over `text/*` over
+/// `*/*`, so `application/json;q=0, */*;q=0.5` refuses JSON.
 pub fn best<T: Copy>(accept: Option<&str>, offers: &[(&str, T)]) -> Option<T> {
     let Some(accept) = accept.filter(|a| !a.trim().is_empty()) else {
         return offers.first().map(|o| o.1);
     };
-    let mut q_of = vec![0.0f64; offers.len()];
+    // Per offer: the specificity of the most specific range that matched (0 for none),
+    // and its quality.
+    let mut q_of = vec![(0u8, 0.0f64); offers.len()];
     for range in accept.split(',') {
         let mut parts = range.split(';');
         let media = parts.next().unwrap_or("").trim().to_ascii_lowercase();
@@ -45,16 +49,25 @@ pub fn best<T: Copy>(accept: Option<&str>, offers: &[(&str, T)]) -> Option<T> {
             .clamp(0.0, 1.0);
         for ((offer, _), best_q) in offers.iter().zip(q_of.iter_mut()) {
             let kind = offer.split('/').next().unwrap_or("");
-            let matches = media == *offer
-                || media == "*/*"
-                || media.strip_suffix("/*").is_some_and(|m| m == kind);
-            if matches {
-                *best_q = best_q.max(q);
+            let specificity = if media == *offer {
+                3
+            } else if media.strip_suffix("/*").is_some_and(|m| m == kind) {
+                2
+            } else if media == "*/*" {
+                1
+            } else {
+                0
+            };
+            let (known, known_q) = *best_q;
+            if specificity > known {
+                *best_q = (specificity, q);
+            } else if specificity == known && specificity > 0 {
+                *best_q = (known, known_q.max(q));
             }
         }
     }
     let mut pick: Option<(f64, T)> = None;
-    for (q, (_, value)) in q_of.into_iter().zip(offers) {
+    for ((_, q), (_, value)) in q_of.into_iter().zip(offers) {
         if q > 0.0 && pick.is_none_or(|(best_q, _)| q > best_q) {
             pick = Some((q, *value));
         }
@@ -114,5 +127,11 @@ mod tests {
         );
         assert_eq!(choose(Some("text/html")), None);
         assert_eq!(choose(Some("text/csv;q=0")), None);
+        // The most specific range decides, not the highest quality.
+        assert_eq!(
+            choose(Some("application/json;q=0, */*;q=0.5")),
+            Some(Format::Csv)
+        );
+        assert_eq!(choose(Some("text/*;q=0.1, */*")), Some(Format::Json));
     }
 }

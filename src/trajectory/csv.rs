@@ -2,13 +2,28 @@
 
 use super::Trajectory;
 
-/// A joint name as a CSV header field: quoted when it holds a comma, a quote or a line
-/// break (RFC 4180), as URDF names may.
+/// A header field: quoted whole when it holds a comma, a quote or a line break (RFC
+/// 4180), as URDF joint names may.
 fn csv_field(name: &str) -> String {
     if name.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", name.replace('"', "\"\""))
     } else {
         name.to_owned()
+    }
+}
+
+/// A number in its shortest round-trip form, with an exponent when it is very small or
+/// very large (`2.8299e-23`, not 23 zeros and the digits).
+struct Number(f64);
+
+impl std::fmt::Display for Number {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v == 0.0 || (1e-4..1e15).contains(&v.abs()) || !v.is_finite() {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
     }
 }
 
@@ -23,7 +38,7 @@ impl Trajectory {
         out.write_all(b"t")?;
         for suffix in ["", "_velocity", "_acceleration"] {
             for name in &self.joint_names {
-                write!(out, ",{}{suffix}", csv_field(name))?;
+                write!(out, ",{}", csv_field(&format!("{name}{suffix}")))?;
             }
         }
         out.write_all(b",x,y,z,target_x,target_y,target_z,error,flagged")?;
@@ -32,7 +47,7 @@ impl Trajectory {
         }
         out.write_all(b"\n")?;
         for k in 0..self.len() {
-            write!(out, "{}", self.t(k))?;
+            write!(out, "{}", Number(self.t(k)))?;
             let columns = [
                 self.joints(k),
                 self.motion_velocities(k),
@@ -40,15 +55,39 @@ impl Trajectory {
                 &self.position[k],
                 &self.target[k],
             ];
-            for v in columns.into_iter().flatten() {
-                write!(out, ",{v}")?;
+            for &v in columns.into_iter().flatten() {
+                write!(out, ",{}", Number(v))?;
             }
-            write!(out, ",{},{}", self.error[k], self.flagged[k])?;
-            if let Some(([w, x, y, z], e)) = self.orientation(k) {
-                write!(out, ",{w},{x},{y},{z},{e}")?;
+            write!(out, ",{},{}", Number(self.error[k]), self.flagged[k])?;
+            if let Some((q, e)) = self.orientation(k) {
+                for v in q.into_iter().chain([e]) {
+                    write!(out, ",{}", Number(v))?;
+                }
             }
             writeln!(out)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_are_quoted_whole_and_numbers_stay_short_and_exact() {
+        assert_eq!(csv_field("lift,z_velocity"), "\"lift,z_velocity\"");
+        assert_eq!(csv_field("a1_velocity"), "a1_velocity");
+        for (v, shown) in [
+            (2.8299e-23, "2.8299e-23"),
+            (0.0, "0"),
+            (0.25, "0.25"),
+            (-3.5e20, "-3.5e20"),
+            (1234.5, "1234.5"),
+        ] {
+            let text = Number(v).to_string();
+            assert_eq!(text, shown);
+            assert_eq!(text.parse::<f64>(), Ok(v));
+        }
     }
 }

@@ -163,3 +163,26 @@ fn robots_lists_the_robots_dir_too() {
     assert_eq!(ids[..5], crate::support::requests::BUILT_IN_IDS);
     assert_eq!(ids[5..], ["iiwa7-with-tool", "scara-lift"]);
 }
+
+#[test]
+fn a_reader_that_stops_early_is_not_an_error() {
+    use std::io::Read as _;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_basplan"))
+        .args(["plan", "examples/paper-case2-iiwa7.json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run");
+    // As `| head -c 16` does: read a little, then close the pipe.
+    let mut first = [0u8; 16];
+    child
+        .stdout
+        .take()
+        .expect("stdout")
+        .read_exact(&mut first)
+        .expect("read");
+    let out = child.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert!(!stderr.contains("Broken pipe"), "{stderr}");
+}

@@ -166,7 +166,14 @@ fn plans_come_as_csv_when_asked() {
         }
         expect.push(s["error"].as_f64().expect("e").to_string());
         expect.push(s["flagged"].as_bool().expect("flagged").to_string());
-        assert_eq!(row.split(',').collect::<Vec<_>>(), expect);
+        // The same numbers, each read back exactly (however it is written).
+        let read = |field: &str| match field.parse::<f64>() {
+            Ok(v) => format!("{v:?}"),
+            Err(_) => field.to_owned(),
+        };
+        let row: Vec<String> = row.split(',').map(read).collect();
+        let expect: Vec<String> = expect.iter().map(|f| read(f)).collect();
+        assert_eq!(row, expect);
     }
     // CSV from the stored plan too.
     let stored = client()
