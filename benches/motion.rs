@@ -87,7 +87,11 @@ fn box_report(name: &str, rounds: u64) {
 /// Every setpoint of `traj` at `interval`, as a stream computes them.
 fn setpoints(traj: &Trajectory, interval: f64) -> Vec<Setpoint> {
     let spec = traj.motion();
-    let mut cursor = Cursor::new(Grid::new(spec, interval), Guard::new(spec.clone()), None);
+    let mut cursor = Cursor::new(
+        Grid::new(spec, interval),
+        Guard::new(spec.clone(), traj.joint_names()),
+        None,
+    );
     let mut out = Vec::new();
     while !cursor.is_done() {
         out.push(cursor.advance(traj).expect("checked"));

@@ -182,11 +182,29 @@ pub enum Bound {
 /// becomes `is required`, and an array of the wrong length says how many items it
 /// needs. Every fixed-length array of the request types holds numbers. Messages that
 /// are not shape errors pass through unchanged.
+/// A number as messages and CSV show it: Rust's shortest form that reads back exactly,
+/// with an exponent when it is very small or very large (`1e308`, not 309 digits).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ShortFloat(pub f64);
+
+impl std::fmt::Display for ShortFloat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
+    }
+}
+
 pub(crate) fn in_json_words(message: &str) -> String {
     if message.starts_with("missing field `") {
         return "is required".to_owned();
     }
-    if let Some(rest) = message.strip_prefix("invalid type: ")
+    if let Some(rest) = message
+        .strip_prefix("invalid type: ")
+        .or_else(|| message.strip_prefix("invalid value: "))
         && let Some((got, want)) = rest.split_once(", expected ")
     {
         return format!("must be {}, got {}", wanted(want), given(got));
@@ -225,7 +243,11 @@ fn given(got: &str) -> String {
     }
     for number in ["integer `", "floating point `"] {
         if let Some(n) = got.strip_prefix(number) {
-            return format!("the number {}", n.trim_end_matches('`'));
+            let n = n.trim_end_matches('`');
+            return match n.parse::<f64>() {
+                Ok(v) if number.starts_with("floating") => format!("the number {}", ShortFloat(v)),
+                _ => format!("the number {n}"),
+            };
         }
     }
     match got {
@@ -305,7 +327,7 @@ impl Problems {
             self.push(pointer, "must be a finite number");
             None
         } else if !range.contains(v) {
-            self.push(pointer, format!("{} (got {v})", range.rule()));
+            self.push(pointer, format!("{} (got {})", range.rule(), ShortFloat(v)));
             None
         } else {
             Some(v)
@@ -424,12 +446,30 @@ mod tests {
         );
         assert_eq!(w("missing field `path`"), "is required");
         assert_eq!(
+            w("invalid value: integer `-1`, expected u64"),
+            "must be a whole number >= 0, got the number -1"
+        );
+        assert_eq!(
+            w("invalid type: floating point `1e308`, expected u64"),
+            "must be a whole number >= 0, got the number 1e308"
+        );
+        assert_eq!(
             w("unknown field `x`, expected `a`"),
             "unknown field `x`, expected `a`"
         );
     }
 
     use super::*;
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        let mut p = Problems::default();
+        p.within("/big", 1e308, Range::positive(10.0));
+        p.within("/tiny", 5e-324, Range::closed(1.0, 2.0));
+        let e = p.finish().expect_err("two errors");
+        assert_eq!(e.errors[0].message, "must be > 0 and <= 10 (got 1e308)");
+        assert_eq!(e.errors[1].message, "must be within [1, 2] (got 5e-324)");
+    }
 
     #[test]
     fn ranges_say_their_rule_and_hold_their_ends() {

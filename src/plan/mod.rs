@@ -212,6 +212,7 @@ pub fn plan_with(
     if let Some(why) = &traj.execution().not_executable {
         let holds = match faults {
             0 => String::new(),
+            1 => " (1 piece of the motion found no profile within the limits)".to_owned(),
             n => format!(" ({n} pieces of the motion found no profile within the limits)"),
         };
         let warning = format!(

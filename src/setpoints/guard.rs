@@ -38,12 +38,17 @@ pub struct Fault {
 #[derive(Debug, Clone)]
 pub struct Guard {
     spec: MotionSpec,
+    /// Each joint's name, as its faults name it (`A3`, not `joint 3`).
+    names: Vec<String>,
 }
 
 impl Guard {
-    /// A guard for a motion held to `spec`.
-    pub fn new(spec: MotionSpec) -> Self {
-        Self { spec }
+    /// A guard for a motion held to `spec`, of the joints named `names` (base first).
+    pub fn new(spec: MotionSpec, names: &[String]) -> Self {
+        Self {
+            spec,
+            names: names.to_vec(),
+        }
     }
 
     /// What the motion is held to.
@@ -70,7 +75,7 @@ impl Guard {
         }
         for i in 0..dof {
             let (q, v, a) = (sp.joints[i], sp.velocities[i], sp.accelerations[i]);
-            let joint = i + 1;
+            let joint = self.names.get(i).map_or("?", String::as_str);
             if !(q.is_finite() && v.is_finite() && a.is_finite() && sp.t.is_finite()) {
                 return fault(format!("setpoint {seq}: joint {joint} is not finite"));
             }

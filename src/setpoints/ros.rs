@@ -113,7 +113,7 @@ pub fn joint_trajectory(
             points: grid.len(),
         });
     }
-    let mut cursor = Cursor::new(grid, Guard::new(spec.clone()), None);
+    let mut cursor = Cursor::new(grid, Guard::new(spec.clone(), traj.joint_names()), None);
     let mut points = Vec::with_capacity(grid.len() as usize);
     while !cursor.is_done() {
         let sp = cursor.advance(traj)?;

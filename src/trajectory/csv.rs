@@ -1,6 +1,7 @@
 //! The CSV body of a plan, for spreadsheets and MATLAB.
 
 use super::Trajectory;
+use crate::validation::ShortFloat as Number;
 
 /// A header field: quoted whole when it holds a comma, a quote or a line break (RFC
 /// 4180), as URDF joint names may.
@@ -9,21 +10,6 @@ fn csv_field(name: &str) -> String {
         format!("\"{}\"", name.replace('"', "\"\""))
     } else {
         name.to_owned()
-    }
-}
-
-/// A number in its shortest round-trip form, with an exponent when it is very small or
-/// very large (`2.8299e-23`, not 23 zeros and the digits).
-struct Number(f64);
-
-impl std::fmt::Display for Number {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let v = self.0;
-        if v == 0.0 || (1e-4..1e15).contains(&v.abs()) || !v.is_finite() {
-            write!(f, "{v}")
-        } else {
-            write!(f, "{v:e}")
-        }
     }
 }
 

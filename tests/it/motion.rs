@@ -400,7 +400,11 @@ fn the_issue_cases_are_executable_and_follow_the_path() {
 fn library_setpoints(traj: &basplan::Trajectory, interval: f64) -> Vec<Value> {
     use basplan::setpoints::{Cursor, Grid, Guard};
     let spec = traj.motion();
-    let mut cursor = Cursor::new(Grid::new(spec, interval), Guard::new(spec.clone()), None);
+    let mut cursor = Cursor::new(
+        Grid::new(spec, interval),
+        Guard::new(spec.clone(), traj.joint_names()),
+        None,
+    );
     let mut out = Vec::new();
     while !cursor.is_done() {
         let sp = cursor

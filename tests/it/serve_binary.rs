@@ -163,4 +163,6 @@ fn a_postgresql_password_given_as_a_parameter_never_shows() {
     let text = String::from_utf8_lossy(&out.stderr);
     assert!(text.contains("password=***"), "{text}");
     assert!(!text.contains("hunter2"), "{text}");
+    // The cause beneath the driver's own words.
+    assert!(text.contains("os error"), "{text}");
 }

@@ -134,7 +134,7 @@ pub async fn create_stream(
         None,
     );
     let stream = Stream {
-        cursor: Cursor::new(grid, Guard::new(spec.clone()), None),
+        cursor: Cursor::new(grid, Guard::new(spec.clone(), &robot.joint_names()), None),
         source: live::source(task, spec, worker, st.store.clone(), id.clone()),
         header,
         options,
@@ -327,7 +327,11 @@ fn stored_stream(
         window,
     );
     Ok(Stream {
-        cursor: Cursor::new(grid, Guard::new(traj.motion().clone()), options.after),
+        cursor: Cursor::new(
+            grid,
+            Guard::new(traj.motion().clone(), traj.joint_names()),
+            options.after,
+        ),
         source: Source::Stored(traj),
         header,
         options,

@@ -81,6 +81,22 @@ impl std::fmt::Debug for StoreUrl {
     }
 }
 
+/// `e` and every error beneath it, outermost first (`db error: FATAL: password
+/// authentication failed`), so that a message keeps the cause a library wraps.
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let more = s.to_string();
+        if !text.contains(&more) {
+            text.push_str(": ");
+            text.push_str(&more);
+        }
+        source = s.source();
+    }
+    text
+}
+
 /// Why the store could not answer.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {

@@ -105,7 +105,8 @@ impl Postgres {
             self.client.clear_poison();
             slot
         });
-        let connect = || Client::connect(&self.url, NoTls).map_err(|e| failed(e.to_string()));
+        let connect =
+            || Client::connect(&self.url, NoTls).map_err(|e| failed(super::error_chain(&e)));
         let mut fresh = false;
         loop {
             let client = match slot.as_mut() {
@@ -120,10 +121,10 @@ impl Postgres {
                 Err(e) if client.is_closed() => {
                     *slot = None;
                     if fresh {
-                        return Err(failed(e.to_string()));
+                        return Err(failed(super::error_chain(&e)));
                     }
                 }
-                Err(e) => return Err(failed(e.to_string())),
+                Err(e) => return Err(failed(super::error_chain(&e))),
             }
         }
     }

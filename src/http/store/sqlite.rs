@@ -72,8 +72,8 @@ impl Sqlite {
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
             | OpenFlags::SQLITE_OPEN_CREATE
             | OpenFlags::SQLITE_OPEN_NO_MUTEX;
-        let mut conn =
-            Connection::open_with_flags(path, flags).map_err(|e| failed(e.to_string()))?;
+        let mut conn = Connection::open_with_flags(path, flags)
+            .map_err(|e| failed(format!("{e}{}", why_not_writable(path))))?;
         let setup = |conn: &mut Connection| -> rusqlite::Result<i64> {
             conn.busy_timeout(Duration::from_secs(5))?;
             // Small pages (SQLite's default): a commit logs every page it touches, about
@@ -86,7 +86,8 @@ impl Sqlite {
             conn.execute_batch("PRAGMA synchronous = NORMAL; PRAGMA wal_autocheckpoint = 0;")?;
             conn.query_row("PRAGMA user_version", [], |r| r.get(0))
         };
-        let found = setup(&mut conn).map_err(|e| failed(e.to_string()))?;
+        let found =
+            setup(&mut conn).map_err(|e| failed(format!("{e}{}", why_not_writable(path))))?;
         if found > VERSION {
             return Err(StoreError::Newer {
                 store,
@@ -217,6 +218,36 @@ impl Sqlite {
 
     pub(super) fn usage(&self) -> Result<(usize, usize), StoreError> {
         self.with(|conn| usage(conn))
+    }
+}
+
+/// Why a database file at `path` cannot be written, when that is so (`: the directory
+/// /data is on a read-only file system`), else nothing: SQLite itself says only that
+/// it was unable to open the file.
+fn why_not_writable(path: &Path) -> String {
+    let probe = |p: &Path| {
+        std::fs::OpenOptions::new()
+            .append(true)
+            .create(false)
+            .open(p)
+            .err()
+    };
+    if path.exists() {
+        return probe(path).map_or(String::new(), |e| {
+            format!(": {} cannot be written: {e}", path.display())
+        });
+    }
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let test = dir.join(format!(".basplan-write-test-{}", std::process::id()));
+    match std::fs::File::create(&test) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&test);
+            String::new()
+        }
+        Err(e) => format!(": the directory {} cannot be written: {e}", dir.display()),
     }
 }
 

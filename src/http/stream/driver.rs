@@ -436,10 +436,15 @@ mod tests {
         }
     }
 
+    /// Names for `dof` test joints.
+    fn names(dof: usize) -> Vec<String> {
+        (1..=dof).map(|i| format!("j{i}")).collect()
+    }
+
     fn stream(source: Source, spec: &MotionSpec, grid: Grid, options: StreamOptions) -> Stream {
         let metrics = Arc::new(Metrics::new().expect("metrics"));
         Stream {
-            cursor: Cursor::new(grid, Guard::new(spec.clone()), None),
+            cursor: Cursor::new(grid, Guard::new(spec.clone(), &names(spec.dof())), None),
             source,
             header: StreamHeader {
                 plan_id: "p".into(),
@@ -515,12 +520,9 @@ mod tests {
         assert_eq!(last["type"], "abort");
         assert_eq!(last["reason"], "limit");
         assert_eq!(last["seq"], 5);
-        assert!(
-            last["detail"]
-                .as_str()
-                .expect("detail")
-                .contains("setpoint 6")
-        );
+        let detail = last["detail"].as_str().expect("detail");
+        // The joint by its name, as the robot names it.
+        assert!(detail.contains("setpoint 6: joint j1"), "{detail}");
     }
 
     #[tokio::test]
