@@ -47,7 +47,8 @@ pub struct UrdfRobot {
     /// Acceleration and jerk limits (and narrower position or speed limits) by joint
     /// name, in the shape of a ros2_control / MoveIt `joint_limits.yaml`'s
     /// `joint_limits` map. Joints without them take the conservative defaults, with a
-    /// warning; names of joints off the chain are ignored.
+    /// warning; names of joints off the chain are ignored, and a name no joint of the
+    /// URDF has (a typo) is refused.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint_limits: Option<BTreeMap<String, JointLimitEntry>>,
 }
@@ -189,6 +190,21 @@ impl UrdfRobot {
         let mut joints = Vec::new();
         for j in &chain.joints {
             add_joint(&mut p, &outline, j, &mut builder, &mut joints);
+        }
+        for name in self.joint_limits.iter().flat_map(|l| l.keys()) {
+            if !model.joints.iter().any(|j| &j.name == name) {
+                let chain_names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
+                p.push(
+                    format!(
+                        "/joint_limits/{}",
+                        name.replace('~', "~0").replace('/', "~1")
+                    ),
+                    format!(
+                        "names no joint of the URDF; the chain's joints are {}",
+                        chain_names.join(", ")
+                    ),
+                );
+            }
         }
         let defaulted = dynamics::apply(&mut p, self.joint_limits.as_ref(), &mut joints);
         if p.is_clean() && joints.is_empty() {

@@ -4,6 +4,7 @@
 //! robot and a URDF robot with a `joint_limits.yaml`, stored and live, at Ts 0.2 s and
 //! 0.004 s; the five cases with their figures; random requests.
 
+use crate::support::api::invalid;
 use crate::support::motion_oracle::{MotionChecked, assert_motion};
 use crate::support::oracle::{self, Arm};
 use crate::support::requests::{BUILT_IN_IDS, data, example, library, small_circle};
@@ -218,6 +219,21 @@ fn a_urdf_robot_with_joint_limits_moves_within_them() {
         let req = scara(inline.clone(), ts);
         check_both(&server, &req, &Arm::of(&inline));
     }
+}
+
+#[test]
+fn a_joint_limits_entry_that_names_no_joint_is_refused() {
+    let server = Server::start(config());
+    let mut limits = scara_limits();
+    let entry = limits["lift"].clone();
+    limits["lfit"] = entry;
+    let robot = json!({"urdf": data("robots/scara-lift.urdf"), "joint_limits": limits});
+    invalid(
+        &server,
+        &scara(robot, 0.2),
+        "/robot/joint_limits/lfit",
+        "names no joint",
+    );
 }
 
 /// The points of a JointTrajectory as setpoints (`seq`, `t`, `joints`, `velocities`,
