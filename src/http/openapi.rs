@@ -280,6 +280,11 @@ const STREAM_422: (u16, &str) = (
     "A query parameter or Last-Event-ID is out of range (each is named, with its limit), or \
      the stream would pass the setpoint limit",
 );
+/// A stored plan whose bytes fail their checksum.
+const PLAN_DAMAGED: (u16, &str) = (
+    500,
+    "The stored plan is damaged (its checksum does not match); none of it is served",
+);
 const NOT_EXECUTABLE: (u16, &str) = (
     409,
     "The plan is not executable (its summary's `not_executable` says from when and why): \
@@ -311,6 +316,7 @@ impl IntoResponses for StreamErrors {
     fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
         problems(&[
             UNAUTHORIZED,
+            PLAN_DAMAGED,
             (404, "No plan has this id, or it was evicted"),
             STREAM_406,
             NOT_EXECUTABLE,
@@ -327,6 +333,7 @@ impl IntoResponses for WebSocketErrors {
         problems(&[
             (400, "Not a WebSocket upgrade request"),
             UNAUTHORIZED,
+            PLAN_DAMAGED,
             (404, "No plan has this id, or it was evicted"),
             NOT_EXECUTABLE,
             STREAM_422,
@@ -342,6 +349,7 @@ impl IntoResponses for ReadPlanErrors {
     fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
         problems(&[
             UNAUTHORIZED,
+            PLAN_DAMAGED,
             (404, "No plan has this id, or it was evicted"),
             (406, "Accept allows neither application/json nor text/csv"),
             (
@@ -359,6 +367,7 @@ impl IntoResponses for JointTrajectoryErrors {
     fn responses() -> BTreeMap<String, RefOr<utoipa::openapi::Response>> {
         problems(&[
             UNAUTHORIZED,
+            PLAN_DAMAGED,
             (404, "No plan has this id, or it was evicted"),
             NOT_EXECUTABLE,
             (

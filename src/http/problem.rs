@@ -62,11 +62,14 @@ pub enum ProblemType {
     ShuttingDown,
     /// 503: the plan store cannot be read or written now (its database is unreachable).
     StoreUnavailable,
+    /// 500: a stored plan's bytes are damaged (their checksum does not match); none of
+    /// its numbers are served.
+    PlanDamaged,
 }
 
 impl ProblemType {
     /// Every kind, for the OpenAPI document.
-    pub const ALL: [ProblemType; 21] = [
+    pub const ALL: [ProblemType; 22] = [
         ProblemType::MalformedJson,
         ProblemType::BadBody,
         ProblemType::WebsocketRequired,
@@ -88,6 +91,7 @@ impl ProblemType {
         ProblemType::SolveTimeout,
         ProblemType::ShuttingDown,
         ProblemType::StoreUnavailable,
+        ProblemType::PlanDamaged,
     ];
 
     /// The HTTP status of this kind.
@@ -106,7 +110,7 @@ impl ProblemType {
             NotExecutable => StatusCode::CONFLICT,
             Validation => StatusCode::UNPROCESSABLE_ENTITY,
             HeadersTooLarge => StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE,
-            Internal => StatusCode::INTERNAL_SERVER_ERROR,
+            Internal | PlanDamaged => StatusCode::INTERNAL_SERVER_ERROR,
             Busy | TooManyStreams | TooManyConnections | SolveTimeout | ShuttingDown
             | StoreUnavailable => StatusCode::SERVICE_UNAVAILABLE,
         }
@@ -137,6 +141,7 @@ impl ProblemType {
             SolveTimeout => "Solve timed out",
             ShuttingDown => "Shutting down",
             StoreUnavailable => "Plan store unavailable",
+            PlanDamaged => "Stored plan damaged",
         }
     }
 
@@ -320,11 +325,16 @@ impl From<SolveError> for Problem {
 }
 
 /// A plan store that failed: 503, so that a client retries rather than trusts an answer
-/// the store did not keep.
+/// the store did not keep; a damaged plan, 500 (retrying does not mend it).
 impl From<crate::http::store::StoreError> for Problem {
     fn from(e: crate::http::store::StoreError) -> Self {
         tracing::error!(error = %e, "plan store");
-        Problem::new(ProblemType::StoreUnavailable, e.to_string()).retry_after(1)
+        match e {
+            crate::http::store::StoreError::Damaged { .. } => {
+                Problem::new(ProblemType::PlanDamaged, e.to_string())
+            }
+            _ => Problem::new(ProblemType::StoreUnavailable, e.to_string()).retry_after(1),
+        }
     }
 }
 

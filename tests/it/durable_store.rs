@@ -237,7 +237,8 @@ fn two_replicas_on_one_postgresql_serve_each_others_plans() {
     let body = example("iiwa7-line.json").to_string();
     let mut live = request(a.addr, "POST", "/v1/streams?pace=asap", &[], Some(&body));
     assert_eq!(live.status, 201);
-    let location = live.header("location").expect("Location").to_owned();
+    let (_, header, _) = live.event().expect("header");
+    let location = format!("/v1/plans/{}", header["plan_id"].as_str().expect("plan id"));
     let streamed = setpoints(&mut live, None);
     assert!(!streamed.is_empty());
     assert_eq!(b.get(&location).status(), 200);
@@ -262,4 +263,51 @@ fn two_replicas_on_one_postgresql_serve_each_others_plans() {
     b.terminate();
     let exit = b.wait_exit(std::time::Duration::from_secs(15));
     assert!(exit.success(), "{exit:?}");
+}
+
+#[test]
+fn a_damaged_plan_is_refused_and_a_store_that_lost_plans_says_so() {
+    let dir = data_dir("damage");
+    let url = sqlite(&dir);
+    let db = dir.join("plans.sqlite3");
+    let mut server = Binary::start(&["--store", &url], &[]);
+    let plan = store(server.addr, &example("iiwa7-line.json"));
+    let id = plan["id"].as_str().expect("id").to_owned();
+    server.terminate();
+    server.wait_exit(std::time::Duration::from_secs(20));
+    // The plan's first joint angle, as its encoding holds it, is followed by the next:
+    // write a wild number there, as a damaged disk might.
+    let mut bytes = std::fs::read(&db).expect("database");
+    let first = 0.355061f64.to_le_bytes();
+    let at = bytes
+        .windows(8)
+        .position(|w| w == first)
+        .expect("the plan's first joint angle in the file");
+    bytes[at + 8..at + 16].copy_from_slice(&(-1.82e295f64).to_le_bytes());
+    std::fs::write(&db, &bytes).expect("write");
+
+    let mut server = Binary::start(&["--store", &url], &[]);
+    server.wait_for_log("integrity checked");
+    let resp = server.get(&format!("/v1/plans/{id}"));
+    assert_eq!(resp.status(), 500);
+    let text = resp.text().expect("body");
+    assert!(text.contains("damaged") && !text.contains("e295"), "{text}");
+    let stream = server.get(&format!("/v1/plans/{id}/stream?pace=asap"));
+    assert_eq!(stream.status(), 500);
+    server.terminate();
+    server.wait_exit(std::time::Duration::from_secs(20));
+
+    // An emptied file opens, and the start says plans were lost.
+    std::fs::write(&db, b"").expect("empty");
+    for extra in ["plans.sqlite3-wal", "plans.sqlite3-shm"] {
+        let _ = std::fs::remove_file(dir.join(extra));
+    }
+    let mut server = Binary::start(&["--store", &url], &[]);
+    let line = server.wait_for_log("lost plans");
+    assert!(
+        line.contains("recorded") || line.contains("plan 1"),
+        "{line}"
+    );
+    drop(server);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -13,6 +13,7 @@
 //! when it opens. Every call blocks: handlers call it from a blocking thread (never from
 //! async code, where the PostgreSQL client's own runtime could not run).
 
+mod integrity;
 mod memory;
 mod postgresql;
 mod sqlite;
@@ -97,6 +98,33 @@ fn error_chain(e: &dyn std::error::Error) -> String {
     text
 }
 
+/// The SHA-256 of a stored plan's bytes, kept beside them and checked on every read.
+fn checksum(data: &[u8]) -> Vec<u8> {
+    use sha2::Digest as _;
+    sha2::Sha256::digest(data).to_vec()
+}
+
+/// The plan `id` read back from `data` (in `format`), when `data` is what was stored:
+/// its checksum (`None` for plans stored before checksums were kept) matches, and it
+/// decodes whole. Otherwise the plan is damaged, and no number of it is served.
+fn read_back(
+    store: String,
+    id: &str,
+    format: u32,
+    data: &[u8],
+    sum: Option<&[u8]>,
+) -> Result<Trajectory, StoreError> {
+    let damaged = |detail: String| StoreError::Damaged {
+        store: store.clone(),
+        id: id.to_owned(),
+        detail,
+    };
+    if sum.is_some_and(|sum| sum != checksum(data).as_slice()) {
+        return Err(damaged("its bytes do not match their checksum".into()));
+    }
+    Trajectory::from_stored(format, data).map_err(|e| damaged(e.to_string()))
+}
+
 /// Why the store could not answer.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
@@ -106,6 +134,16 @@ pub enum StoreError {
         /// The store, as `--store` names it.
         store: String,
         /// What failed.
+        detail: String,
+    },
+    /// A stored plan's bytes are not what was stored (the file or row was damaged).
+    #[error("the plan {id} in the plan store {store} is damaged ({detail}); it is not served")]
+    Damaged {
+        /// The store, as `--store` names it.
+        store: String,
+        /// The plan.
+        id: String,
+        /// What does not hold.
         detail: String,
     },
     /// The database was written by a newer basplan.

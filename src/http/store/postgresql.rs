@@ -15,7 +15,8 @@ use postgres::{Client, GenericClient, NoTls};
 use std::sync::Mutex;
 
 /// The migrations, in order: entry `i` takes the schema from version `i` to `i + 1`.
-const MIGRATIONS: [&str; 1] = [r"
+const MIGRATIONS: [&str; 2] = [
+    r"
     CREATE TABLE plans (
         seq       BIGSERIAL        PRIMARY KEY,
         id        TEXT             NOT NULL UNIQUE,
@@ -31,7 +32,10 @@ const MIGRATIONS: [&str; 1] = [r"
         seq  BIGINT PRIMARY KEY REFERENCES plans (seq) ON DELETE CASCADE,
         data BYTEA  NOT NULL
     );
-"];
+",
+    // Each plan's checksum; plans stored before have none.
+    "ALTER TABLE plan_data ADD COLUMN sha256 BYTEA;",
+];
 
 /// The newest schema version this build knows.
 const VERSION: i64 = MIGRATIONS.len() as i64;
@@ -157,8 +161,8 @@ impl Postgres {
             )?;
             let seq: i64 = row.get(0);
             tx.execute(
-                "INSERT INTO plan_data (seq, data) VALUES ($1, $2)",
-                &[&seq, &data],
+                "INSERT INTO plan_data (seq, data, sha256) VALUES ($1, $2, $3)",
+                &[&seq, &data, &super::checksum(&data)],
             )?;
             evict(&mut tx, bounds)?;
             tx.commit()
@@ -168,17 +172,21 @@ impl Postgres {
     pub(super) fn get(&self, id: &str) -> Result<Option<Trajectory>, StoreError> {
         let row = self.with(|c| {
             c.query_opt(
-                "SELECT p.format, d.data FROM plans p JOIN plan_data d ON d.seq = p.seq WHERE p.id = $1",
+                "SELECT p.format, d.data, d.sha256 FROM plans p JOIN plan_data d ON d.seq = p.seq WHERE p.id = $1",
                 &[&id],
             )
         })?;
         row.map(|r| {
             let format: i32 = r.get(0);
             let data: Vec<u8> = r.get(1);
-            Trajectory::from_stored(format as u32, &data).map_err(|e| StoreError::Database {
-                store: redacted(&self.url),
-                detail: format!("plan {id}: {e}"),
-            })
+            let sum: Option<Vec<u8>> = r.get(2);
+            super::read_back(
+                redacted(&self.url),
+                id,
+                format as u32,
+                &data,
+                sum.as_deref(),
+            )
         })
         .transpose()
     }

@@ -9,6 +9,7 @@
 //! numbered by SQLite's `user_version` and run at open, in order; a file with a newer
 //! version than this build knows is refused rather than guessed at.
 
+use super::integrity::{self, Committed};
 use super::{PlanEntry, StoreBounds, StoreError, algorithm_named};
 use crate::Trajectory;
 use crate::trajectory::STORED_FORMAT;
@@ -23,7 +24,8 @@ use std::time::Duration;
 /// The trajectories sit in their own table: a row with a 50 kB blob fills its page, so
 /// counting, summing and listing over the plans' small columns would read every page of
 /// every plan (1 ms per insert at 1,000 plans) if they shared one.
-const MIGRATIONS: [&str; 1] = [r"
+const MIGRATIONS: [&str; 2] = [
+    r"
     CREATE TABLE plans (
         seq       INTEGER PRIMARY KEY AUTOINCREMENT,
         id        TEXT    NOT NULL UNIQUE,
@@ -39,7 +41,10 @@ const MIGRATIONS: [&str; 1] = [r"
         seq  INTEGER PRIMARY KEY,
         data BLOB    NOT NULL
     );
-"];
+",
+    // Each plan's checksum; plans stored before have none.
+    "ALTER TABLE plan_data ADD COLUMN sha256 BLOB;",
+];
 
 /// The newest schema version this build knows.
 const VERSION: i64 = MIGRATIONS.len() as i64;
@@ -54,6 +59,8 @@ pub(super) struct Sqlite {
     path: PathBuf,
     conn: Mutex<Connection>,
     checkpoints: Checkpoints,
+    /// The record of the last plan committed, checked at the next start.
+    committed: Committed,
 }
 
 impl Sqlite {
@@ -69,6 +76,7 @@ impl Sqlite {
             std::fs::create_dir_all(dir)
                 .map_err(|e| failed(format!("cannot create {}: {e}", dir.display())))?;
         }
+        let was_empty = std::fs::metadata(path).is_ok_and(|m| m.len() == 0);
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
             | OpenFlags::SQLITE_OPEN_CREATE
             | OpenFlags::SQLITE_OPEN_NO_MUTEX;
@@ -105,11 +113,14 @@ impl Sqlite {
             Ok(())
         };
         migrate(&mut conn).map_err(|e| failed(format!("migration failed: {e}")))?;
+        let committed = Committed::beside(path);
+        integrity::check(&conn, path, was_empty, &committed).map_err(&failed)?;
         let checkpoints = Checkpoints::start(path, flags).map_err(failed)?;
         let db = Self {
             path: path.to_owned(),
             conn: Mutex::new(conn),
             checkpoints,
+            committed,
         };
         db.with(|conn| {
             let tx = conn.transaction()?;
@@ -152,7 +163,7 @@ impl Sqlite {
     ) -> Result<(), StoreError> {
         let entry = PlanEntry::of(id, plan);
         let data = plan.to_stored();
-        self.with(|conn| {
+        let seq = self.with(|conn| {
             let tx = conn.transaction()?;
             tx.execute(
                 "INSERT INTO plans (id, robot, algorithm, samples, duration, max_error, bytes, format)
@@ -168,30 +179,32 @@ impl Sqlite {
                     STORED_FORMAT,
                 ],
             )?;
+            let seq = tx.last_insert_rowid();
             tx.execute(
-                "INSERT INTO plan_data (seq, data) VALUES (?1, ?2)",
-                params![tx.last_insert_rowid(), data],
+                "INSERT INTO plan_data (seq, data, sha256) VALUES (?1, ?2, ?3)",
+                params![seq, data, super::checksum(&data)],
             )?;
             evict(&tx, bounds)?;
-            tx.commit()
+            tx.commit()?;
+            Ok(seq)
         })?;
+        self.committed.record(seq);
         self.checkpoints.nudge();
         Ok(())
     }
 
     pub(super) fn get(&self, id: &str) -> Result<Option<Trajectory>, StoreError> {
-        let row: Option<(u32, Vec<u8>)> = self.with(|conn| {
+        type Row = (u32, Vec<u8>, Option<Vec<u8>>);
+        let row: Option<Row> = self.with(|conn| {
             conn.prepare_cached(
-                "SELECT p.format, d.data FROM plans p JOIN plan_data d ON d.seq = p.seq WHERE p.id = ?1",
+                "SELECT p.format, d.data, d.sha256 FROM plans p JOIN plan_data d ON d.seq = p.seq WHERE p.id = ?1",
             )?
-                .query_row([id], |r| Ok((r.get(0)?, r.get(1)?)))
+                .query_row([id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))
                 .optional()
         })?;
-        row.map(|(format, data)| {
-            Trajectory::from_stored(format, &data).map_err(|e| StoreError::Database {
-                store: format!("sqlite://{}", self.path.display()),
-                detail: format!("plan {id}: {e}"),
-            })
+        row.map(|(format, data, sum)| {
+            let store = format!("sqlite://{}", self.path.display());
+            super::read_back(store, id, format, &data, sum.as_deref())
         })
         .transpose()
     }
