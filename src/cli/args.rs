@@ -237,6 +237,10 @@ pub(crate) struct ServeArgs {
     /// Longest solve (s) before it is stopped with a 503.
     #[arg(long, env = "BASPLAN_SOLVE_TIMEOUT_S", default_value_t = server_defaults().solve_timeout.as_secs_f64())]
     pub(crate) solve_timeout_s: f64,
+    /// Longest wait (s) for the plan store to answer one call; past it the request is a
+    /// 503 (a database that froze). `/readyz` waits at most 2 s.
+    #[arg(long, env = "BASPLAN_STORE_TIMEOUT_S", default_value_t = server_defaults().store_timeout.as_secs_f64())]
+    pub(crate) store_timeout_s: f64,
     /// Longest pause (s) while a client sends its body before a 408.
     #[arg(long, env = "BASPLAN_BODY_TIMEOUT_S", default_value_t = server_defaults().body_timeout.as_secs_f64())]
     pub(crate) body_timeout_s: f64,
@@ -323,6 +327,7 @@ impl ServeArgs {
             },
             store_url: self.store.clone(),
             solve_timeout: seconds("solve-timeout-s", self.solve_timeout_s)?,
+            store_timeout: seconds("store-timeout-s", self.store_timeout_s)?,
             body_timeout: seconds("body-timeout-s", self.body_timeout_s)?,
             token: self
                 .token

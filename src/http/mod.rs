@@ -64,6 +64,8 @@ pub struct Config {
     pub store_url: StoreUrl,
     /// Longest solve before it is stopped.
     pub solve_timeout: Duration,
+    /// Longest wait for the plan store to answer one call (a database that froze).
+    pub store_timeout: Duration,
     /// Longest pause while a client sends its body.
     pub body_timeout: Duration,
     /// Bearer token required on `/v1/*`; `None` leaves the API open.
@@ -101,6 +103,7 @@ impl Default for Config {
             },
             store_url: StoreUrl::Memory,
             solve_timeout: Duration::from_secs(120),
+            store_timeout: Duration::from_secs(10),
             body_timeout: Duration::from_secs(10),
             token: None,
             cors_origins: Vec::new(),
@@ -165,15 +168,26 @@ impl AppState {
     }
 
     /// Runs a store call on a blocking thread (a durable store reads and writes its
-    /// database, and the PostgreSQL client cannot run inside the runtime); a failed store
-    /// is a 503.
+    /// database, and the PostgreSQL client cannot run inside the runtime); a failed store,
+    /// or one that does not answer within `--store-timeout-s`, is a 503.
     async fn store_call<T: Send + 'static>(
         &self,
         call: impl FnOnce(&store::PlanStore) -> Result<T, store::StoreError> + Send + 'static,
     ) -> Result<T, problem::Problem> {
-        let store = self.store.clone();
-        tokio::task::spawn_blocking(move || call(&store))
+        self.store_call_within(self.config.store_timeout, call)
             .await
+    }
+
+    /// [`AppState::store_call`], answered within `bound`. A call past it goes on on its
+    /// thread (a database frozen mid-call holds it), but the request is answered.
+    async fn store_call_within<T: Send + 'static>(
+        &self,
+        bound: Duration,
+        call: impl FnOnce(&store::PlanStore) -> Result<T, store::StoreError> + Send + 'static,
+    ) -> Result<T, problem::Problem> {
+        let store = self.store.clone();
+        store_bound(bound, tokio::task::spawn_blocking(move || call(&store)))
+            .await?
             .map_err(|e| problem::Problem::internal(format!("the store call failed: {e}")))?
             .map_err(problem::Problem::from)
     }
@@ -290,6 +304,24 @@ pub fn openapi_json() -> String {
     let mut text = openapi().to_pretty_json().unwrap_or_default();
     text.push('\n');
     text
+}
+
+/// `call`'s output, or a 503 once it has taken `bound`: a plan store that froze is
+/// answered, not waited for.
+async fn store_bound<T>(
+    bound: Duration,
+    call: impl Future<Output = T>,
+) -> Result<T, problem::Problem> {
+    tokio::time::timeout(bound, call).await.map_err(|_| {
+        problem::Problem::new(
+            problem::ProblemType::StoreUnavailable,
+            format!(
+                "the plan store did not answer within {} s (--store-timeout-s)",
+                bound.as_secs_f64()
+            ),
+        )
+        .retry_after(1)
+    })
 }
 
 /// Request ids: a per-process random prefix and a counter, unique and cheap.

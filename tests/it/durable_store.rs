@@ -311,3 +311,55 @@ fn a_damaged_plan_is_refused_and_a_store_that_lost_plans_says_so() {
     drop(server);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_store_that_cannot_write_is_not_ready_until_it_can() {
+    let dir = data_dir("unwritable");
+    let url = sqlite(&dir);
+    let server = Binary::start(&["--store", &url], &[]);
+    assert_eq!(server.get("/readyz").status(), 200);
+    // Another process holds the file's write lock: reads still work, writes cannot.
+    let other = rusqlite::Connection::open(dir.join("plans.sqlite3")).expect("open");
+    other.execute_batch("BEGIN IMMEDIATE").expect("lock");
+    let body = example("iiwa7-line.json").to_string();
+    let refused = request(server.addr, "POST", "/v1/plans", &[], Some(&body));
+    assert_eq!(refused.status, 503);
+    assert_eq!(server.get("/v1/plans").status(), 200, "reads go on");
+    let ready = server.get("/readyz");
+    assert_eq!(ready.status(), 503);
+    assert!(ready.text().expect("body").contains("store"));
+    other.execute_batch("ROLLBACK").expect("unlock");
+    assert_eq!(
+        server.get("/readyz").status(),
+        200,
+        "ready once a write works"
+    );
+    store(server.addr, &example("iiwa7-line.json"));
+    drop(server);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_frozen_postgresql_is_answered_not_waited_for() {
+    let db = Cluster::start("frozen");
+    let server = Binary::start(&["--store", &db.url, "--store-timeout-s", "2"], &[]);
+    store(server.addr, &example("iiwa7-line.json"));
+    db.freeze(true);
+    // The probe and a plan are answered 503 within their bounds, not held.
+    let ready = server.get("/readyz");
+    assert_eq!(ready.status(), 503);
+    let body = example("iiwa7-line.json").to_string();
+    let refused = request(server.addr, "POST", "/v1/plans", &[], Some(&body));
+    let status = refused.status;
+    assert_eq!(status, 503, "{}", refused.text());
+    db.freeze(false);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while server.get("/readyz").status() != 200 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "not ready again after the thaw"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    store(server.addr, &example("iiwa7-line.json"));
+}

@@ -29,7 +29,12 @@ pub async fn healthz(State(st): State<AppState>) -> Json<Status> {
     Json(status(&st, "ok"))
 }
 
-/// Readiness: not shutting down, and a solve worker is free.
+/// Longest a readiness probe waits for the plan store: a probe answers within a
+/// kubelet's default timeout even when the database froze.
+const READY_BOUND: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// Readiness: not shutting down, the plan store answers within 2 s and can write, and a
+/// solve worker is free.
 #[utoipa::path(get, path = "/readyz", tag = "operations",
     responses((status = 200, description = "Ready to accept a solve", body = Status), NotReady))]
 pub async fn readyz(State(st): State<AppState>) -> Result<Json<Status>, Problem> {
@@ -37,7 +42,8 @@ pub async fn readyz(State(st): State<AppState>) -> Result<Json<Status>, Problem>
         return Err(shutting_down());
     }
     // A store that does not answer would turn every plan into a 503: not ready.
-    st.store_call(|s| s.ping()).await?;
+    st.store_call_within(READY_BOUND.min(st.config.store_timeout), |s| s.ping())
+        .await?;
     if !st.pool.has_capacity() {
         return Err(Problem::new(
             ProblemType::Busy,

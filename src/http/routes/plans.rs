@@ -72,8 +72,8 @@ pub async fn create_plan(
     let mut resp = rendered?;
     if let Some((id, write)) = stored {
         // A plan the store cannot keep is a 503, never a 201 that is later missing.
-        write
-            .await
+        crate::http::store_bound(st.config.store_timeout, write)
+            .await?
             .map_err(|e| Problem::internal(format!("the store call failed: {e}")))??;
         *resp.status_mut() = StatusCode::CREATED;
         if let Ok(v) = HeaderValue::from_str(&format!("/v1/plans/{id}")) {

@@ -209,6 +209,9 @@ enum Backend {
 pub struct PlanStore {
     bounds: StoreBounds,
     backend: Backend,
+    /// Why the last insert failed, until one succeeds (or a probe write does): a store
+    /// that answers reads but cannot write (a full disk, a read-only mount) is not ready.
+    write_failure: std::sync::Mutex<Option<String>>,
 }
 
 impl PlanStore {
@@ -227,7 +230,11 @@ impl PlanStore {
                     })??,
             ),
         };
-        Ok(Self { bounds, backend })
+        Ok(Self {
+            bounds,
+            backend,
+            write_failure: std::sync::Mutex::default(),
+        })
     }
 
     /// Stores a plan under `id` (from [`new_id`]: a stream names its plan before the plan
@@ -242,12 +249,16 @@ impl PlanStore {
             return Ok(None);
         }
         let size = plan.heap_bytes();
-        match &self.backend {
-            Backend::Memory(m) => m.insert(&id, plan, size, self.bounds),
-            Backend::Sqlite(db) => db.insert(&id, &plan, size, self.bounds)?,
-            Backend::Postgres(db) => db.insert(&id, &plan, size, self.bounds)?,
-        }
-        Ok(Some(id))
+        let written = match &self.backend {
+            Backend::Memory(m) => {
+                m.insert(&id, plan, size, self.bounds);
+                Ok(())
+            }
+            Backend::Sqlite(db) => db.insert(&id, &plan, size, self.bounds),
+            Backend::Postgres(db) => db.insert(&id, &plan, size, self.bounds),
+        };
+        self.note_write(&written);
+        written.map(|()| Some(id))
     }
 
     /// [`PlanStore::insert_as`], to be awaited: a durable store's write runs on the
@@ -309,7 +320,31 @@ impl PlanStore {
 
     /// Whether the store answers now (for `/readyz`).
     pub fn ping(&self) -> Result<(), StoreError> {
-        self.usage().map(|_| ())
+        self.usage()?;
+        let failed = self.failure().clone();
+        if failed.is_some() {
+            // Only a write tells whether writing works again.
+            let probe = match &self.backend {
+                Backend::Memory(_) => Ok(()),
+                Backend::Sqlite(db) => db.probe_write(),
+                Backend::Postgres(db) => db.probe_write(),
+            };
+            self.note_write(&probe);
+            probe?;
+        }
+        Ok(())
+    }
+
+    /// Why writes fail now, if they do.
+    fn failure(&self) -> std::sync::MutexGuard<'_, Option<String>> {
+        self.write_failure
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// Records whether a write succeeded.
+    fn note_write(&self, written: &Result<(), StoreError>) {
+        *self.failure() = written.as_ref().err().map(ToString::to_string);
     }
 
     /// The bounds.

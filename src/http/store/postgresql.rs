@@ -40,6 +40,19 @@ const MIGRATIONS: [&str; 2] = [
 /// The newest schema version this build knows.
 const VERSION: i64 = MIGRATIONS.len() as i64;
 
+/// How long a connection attempt may take when the URL sets no `connect_timeout`.
+const CONNECT_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// A connection to `url`, given up after [`CONNECT_TIMEOUT`] unless the URL says
+/// otherwise, so that an unreachable database is an error, not a hang.
+fn connect(url: &str) -> Result<Client, postgres::Error> {
+    let mut config: postgres::Config = url.parse()?;
+    if config.get_connect_timeout().is_none() {
+        config.connect_timeout(CONNECT_TIMEOUT);
+    }
+    config.connect(NoTls)
+}
+
 /// The advisory lock key of basplan's writes: "basplan" in ASCII (any fixed number
 /// unlikely to clash).
 const LOCK: i64 = 0x0062_6173_706c_616e;
@@ -109,8 +122,7 @@ impl Postgres {
             self.client.clear_poison();
             slot
         });
-        let connect =
-            || Client::connect(&self.url, NoTls).map_err(|e| failed(super::error_chain(&e)));
+        let connect = || connect(&self.url).map_err(|e| failed(super::error_chain(&e)));
         let mut fresh = false;
         loop {
             let client = match slot.as_mut() {
@@ -166,6 +178,15 @@ impl Postgres {
             )?;
             evict(&mut tx, bounds)?;
             tx.commit()
+        })
+    }
+
+    /// A write that changes nothing (the schema version rewritten): whether the
+    /// database accepts writes now.
+    pub(super) fn probe_write(&self) -> Result<(), StoreError> {
+        self.with(|c| {
+            c.execute("UPDATE basplan_schema SET version = version", &[])
+                .map(|_| ())
         })
     }
 

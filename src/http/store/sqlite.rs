@@ -49,6 +49,11 @@ const MIGRATIONS: [&str; 2] = [
 /// The newest schema version this build knows.
 const VERSION: i64 = MIGRATIONS.len() as i64;
 
+/// How long a call waits for the file's lock (another process writing it).
+const BUSY_WAIT: Duration = Duration::from_secs(5);
+/// How long a readiness probe's write waits for it.
+const PROBE_WAIT: Duration = Duration::from_millis(200);
+
 /// Least time between two checkpoints: under load the log then holds up to this many
 /// commits (a few MB), each checkpoint copies them together, and the fsyncs stay few.
 const CHECKPOINT_PAUSE: Duration = Duration::from_millis(100);
@@ -83,7 +88,7 @@ impl Sqlite {
         let mut conn = Connection::open_with_flags(path, flags)
             .map_err(|e| failed(format!("{e}{}", why_not_writable(path))))?;
         let setup = |conn: &mut Connection| -> rusqlite::Result<i64> {
-            conn.busy_timeout(Duration::from_secs(5))?;
+            conn.busy_timeout(BUSY_WAIT)?;
             // Small pages (SQLite's default): a commit logs every page it touches, about
             // ten besides the trajectory's own, so larger pages multiply the bytes written
             // (each small change is a whole page in the log). A new file only.
@@ -191,6 +196,22 @@ impl Sqlite {
         self.committed.record(seq);
         self.checkpoints.nudge();
         Ok(())
+    }
+
+    /// A write that changes nothing (the schema version rewritten), waiting at most a
+    /// moment for the lock: whether the file can be written now.
+    pub(super) fn probe_write(&self) -> Result<(), StoreError> {
+        self.with(|conn| {
+            conn.busy_timeout(PROBE_WAIT)?;
+            let written = conn.execute_batch(&format!(
+                "BEGIN IMMEDIATE; PRAGMA user_version = {VERSION}; COMMIT;"
+            ));
+            if written.is_err() && !conn.is_autocommit() {
+                let _ = conn.execute_batch("ROLLBACK");
+            }
+            conn.busy_timeout(BUSY_WAIT)?;
+            written
+        })
     }
 
     pub(super) fn get(&self, id: &str) -> Result<Option<Trajectory>, StoreError> {

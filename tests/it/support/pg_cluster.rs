@@ -115,6 +115,21 @@ impl Cluster {
         );
     }
 
+    /// Freezes the server and every backend (SIGSTOP), as a stalled host would, or
+    /// thaws them (SIGCONT).
+    pub fn freeze(&self, frozen: bool) {
+        let pid_file = std::fs::read_to_string(self.dir.join("data").join("postmaster.pid"))
+            .expect("postmaster.pid");
+        let pid = pid_file.lines().next().expect("pid").trim().to_owned();
+        let signal = if frozen { "-STOP" } else { "-CONT" };
+        let _ = Command::new("pkill").args([signal, "-P", &pid]).status();
+        let status = Command::new("kill")
+            .args([signal, &pid])
+            .status()
+            .expect("kill");
+        assert!(status.success());
+    }
+
     /// Stops the server (the data stays), as a database outage would.
     pub fn stop(&self) {
         self.pg_ctl(&["stop", "-m", "fast", "-w"]);
