@@ -249,6 +249,14 @@ fn method_label(method: &axum::http::Method) -> &'static str {
         .unwrap_or("other")
 }
 
+impl Drop for RequestCount {
+    fn drop(&mut self) {
+        if !self.answered {
+            self.metrics.record_request(&self.route, self.method, 499);
+        }
+    }
+}
+
 /// Middleware: counts every request by route template, method and status.
 pub async fn count_requests(
     State(metrics): State<std::sync::Arc<Metrics>>,

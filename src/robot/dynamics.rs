@@ -198,15 +198,44 @@ fn flag_of(field: &str) -> String {
     format!("{quantity}_limits")
 }
 
+/// Records a problem for each `joint_limits` entry that names no joint of the URDF
+/// (`in_urdf`): a typo would otherwise leave its joint on the defaults without a word.
+/// Entries for joints off the chain (`chain`) are fine: a description's file names them.
+fn refuse_unknown(
+    p: &mut Problems,
+    entries: Option<&BTreeMap<String, JointLimitEntry>>,
+    in_urdf: &[urdf_rs::Joint],
+    chain: &[Joint],
+) {
+    for name in entries.into_iter().flat_map(BTreeMap::keys) {
+        if !in_urdf.iter().any(|j| &j.name == name) {
+            let names: Vec<&str> = chain.iter().map(|j| j.name.as_str()).collect();
+            p.push(
+                format!(
+                    "/joint_limits/{}",
+                    name.replace('~', "~0").replace('/', "~1")
+                ),
+                format!(
+                    "names no joint of the URDF; the chain's joints are {}",
+                    names.join(", ")
+                ),
+            );
+        }
+    }
+}
+
 /// Applies the `joint_limits` entries (by joint name) to `joints`: acceleration and
 /// jerk, and position and speed only where narrower; problems recorded under
-/// `/joint_limits/<name>/`. Returns the joints that declare no acceleration or jerk and
-/// keep the defaults.
+/// `/joint_limits/<name>/`, and an entry that names none of the URDF's joints
+/// (`in_urdf`) refused. Returns the joints that declare no acceleration or jerk and keep
+/// the defaults.
 pub(crate) fn apply(
     p: &mut Problems,
     entries: Option<&BTreeMap<String, JointLimitEntry>>,
     joints: &mut [Joint],
+    in_urdf: &[urdf_rs::Joint],
 ) -> Vec<String> {
+    refuse_unknown(p, entries, in_urdf, joints);
     let mut defaulted = Vec::new();
     for joint in joints.iter_mut() {
         let Some(entry) = entries.and_then(|e| e.get(&joint.name)) else {

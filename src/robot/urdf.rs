@@ -1,11 +1,10 @@
 //! URDF import: the serial chain from a base link to a tip link of the URDF a ROS stack
 //! already has, with its joints' limits, as a [`Robot`].
 //!
-//! The model comes from `urdf-rs`. That parser reports neither line numbers nor nesting
-//! limits, so one streaming pass of `xml-rs` runs first: it rejects malformed XML with the
-//! line and column, refuses documents nested too deep for `urdf-rs`'s recursive passes
-//! (a stack overflow would kill the process, not just the request), and records the line
-//! of every `<joint>` so that a problem with a joint says where it is.
+//! The model comes from `urdf-rs`, which reports neither line numbers nor nesting limits,
+//! so one streaming pass of `xml-rs` runs first: it rejects malformed XML with the line
+//! and column, refuses documents nested too deep for `urdf-rs`'s recursive passes (a
+//! stack overflow would kill the process), and records each `<joint>`'s line.
 
 use super::description::MAX_LINK_M;
 use super::dynamics::{self, JointLimitEntry};
@@ -45,10 +44,9 @@ pub struct UrdfRobot {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip_offset: Option<[f64; 3]>,
     /// Acceleration and jerk limits (and narrower position or speed limits) by joint
-    /// name, in the shape of a ros2_control / MoveIt `joint_limits.yaml`'s
-    /// `joint_limits` map. Joints without them take the conservative defaults, with a
-    /// warning; names of joints off the chain are ignored, and a name no joint of the
-    /// URDF has (a typo) is refused.
+    /// name, as a ros2_control / MoveIt `joint_limits.yaml`'s `joint_limits` map. Joints
+    /// without them take the defaults, with a warning; joints off the chain are ignored,
+    /// a name of no joint of the URDF (a typo) is refused.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint_limits: Option<BTreeMap<String, JointLimitEntry>>,
 }
@@ -191,22 +189,8 @@ impl UrdfRobot {
         for j in &chain.joints {
             add_joint(&mut p, &outline, j, &mut builder, &mut joints);
         }
-        for name in self.joint_limits.iter().flat_map(|l| l.keys()) {
-            if !model.joints.iter().any(|j| &j.name == name) {
-                let chain_names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
-                p.push(
-                    format!(
-                        "/joint_limits/{}",
-                        name.replace('~', "~0").replace('/', "~1")
-                    ),
-                    format!(
-                        "names no joint of the URDF; the chain's joints are {}",
-                        chain_names.join(", ")
-                    ),
-                );
-            }
-        }
-        let defaulted = dynamics::apply(&mut p, self.joint_limits.as_ref(), &mut joints);
+        let limits = self.joint_limits.as_ref();
+        let defaulted = dynamics::apply(&mut p, limits, &mut joints, &model.joints);
         if p.is_clean() && joints.is_empty() {
             p.push(
                 "/tip_link",
