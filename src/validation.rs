@@ -177,11 +177,6 @@ pub enum Bound {
     Length(usize),
 }
 
-/// A serde shape error in the words of JSON rather than of Rust: `invalid type: string
-/// "x", expected f64` becomes `must be a number, got the string "x"`, `missing field`
-/// becomes `is required`, and an array of the wrong length says how many items it
-/// needs. Every fixed-length array of the request types holds numbers. Messages that
-/// are not shape errors pass through unchanged.
 /// A number as messages and CSV show it: Rust's shortest form that reads back exactly,
 /// with an exponent when it is very small or very large (`1e308`, not 309 digits).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,6 +193,11 @@ impl std::fmt::Display for ShortFloat {
     }
 }
 
+/// A serde shape error in the words of JSON rather than of Rust: `invalid type: string
+/// "x", expected f64` becomes `must be a number, got the string "x"`, `missing field`
+/// becomes `is required`, and an array of the wrong length says how many items it
+/// needs. Every fixed-length array of the request types holds numbers. Messages that
+/// are not shape errors pass through unchanged.
 pub(crate) fn in_json_words(message: &str) -> String {
     if message.starts_with("missing field `") {
         return "is required".to_owned();

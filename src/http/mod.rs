@@ -220,21 +220,23 @@ impl AppState {
     /// Validates a plan request into a task. A URDF robot is an XML document of up to the
     /// body limit, whose parse takes a few hundred milliseconds per megabyte: such a
     /// request is validated on a blocking thread, not on the runtime that paces streams,
-    /// and at most `urdf_workers` at once (the others wait their turn).
+    /// and at most `urdf_workers` at once (the others wait their turn). A request with an
+    /// approach, whose pose search and move are work too, is validated on one as well.
     /// The outer error is that thread failing; the inner one the request's problems.
     async fn task(
         &self,
         request: crate::PlanRequest,
     ) -> Result<Result<crate::Task, crate::ValidationError>, problem::Problem> {
-        if !matches!(request.robot, crate::task::RobotRef::Urdf(_)) {
+        let urdf = matches!(request.robot, crate::task::RobotRef::Urdf(_));
+        if !urdf && request.approach.is_none() {
             return Ok(request.validate(&self.library, &self.config.limits));
         }
-        let permit = self
-            .urdf
-            .clone()
-            .acquire_owned()
-            .await
-            .map_err(|_| problem::Problem::internal("the URDF validation slots were closed"))?;
+        let permit = match urdf {
+            true => Some(self.urdf.clone().acquire_owned().await.map_err(|_| {
+                problem::Problem::internal("the URDF validation slots were closed")
+            })?),
+            false => None,
+        };
         let (library, limits) = (self.library.clone(), self.config.limits.clone());
         tokio::task::spawn_blocking(move || {
             let _permit = permit;

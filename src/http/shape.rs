@@ -24,9 +24,9 @@ fn components() -> &'static Value {
 }
 
 /// `error` (the core's first error) and the other shape errors of `value` against the
-/// component `schema`, at most one per pointer, the core's first, and no more than an
-/// answer lists ([`MAX_LISTED_ERRORS`]): the walk stops there, so that a body of a
-/// million wrong values costs what a hundred do.
+/// component `schema`, at most one per pointer, the core's first, and one more than an
+/// answer lists ([`MAX_LISTED_ERRORS`], so that it can say more were found): the walk
+/// stops there, so that a body of a million wrong values costs what a hundred do.
 pub(crate) fn all_errors(schema: &str, value: &Value, error: ValidationError) -> ValidationError {
     let mut errors = error.errors;
     let walk = Walk {
@@ -36,7 +36,7 @@ pub(crate) fn all_errors(schema: &str, value: &Value, error: ValidationError) ->
     walk.check(&reference(schema), value, "", &mut found);
     let mut seen: HashSet<String> = errors.iter().map(|e| e.pointer.clone()).collect();
     for e in found {
-        if errors.len() >= MAX_LISTED_ERRORS {
+        if errors.len() > MAX_LISTED_ERRORS {
             break;
         }
         if seen.insert(e.pointer.clone()) {
@@ -46,9 +46,9 @@ pub(crate) fn all_errors(schema: &str, value: &Value, error: ValidationError) ->
     ValidationError { errors }
 }
 
-/// Whether a walk has found as many errors as an answer lists.
+/// Whether a walk has found more errors than an answer lists.
 fn full(out: &[FieldError]) -> bool {
-    out.len() >= MAX_LISTED_ERRORS
+    out.len() > MAX_LISTED_ERRORS
 }
 
 fn reference(name: &str) -> Value {

@@ -14,7 +14,7 @@
 
 use super::{ACCELERATION_SHARE, JERK_SHARE, Task};
 use crate::solve::{Objective, dls_solver};
-use crate::validation::{Limits, Problems};
+use crate::validation::{Limits, Problems, ShortFloat};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 /// Peak of `s'`, `s''` and `s'''` of the minimum-jerk blend over unit travel and time.
@@ -92,7 +92,10 @@ pub(super) fn prepare(
         Some(d) if !d.is_finite() || d <= 0.0 => {
             p.push(
                 "/approach/duration",
-                format!("must be a positive number of seconds, got {d}"),
+                format!(
+                    "must be a positive number of seconds, got {}",
+                    ShortFloat(d)
+                ),
             );
             return None;
         }
@@ -100,8 +103,9 @@ pub(super) fn prepare(
             p.push(
                 "/approach/duration",
                 format!(
-                    "{d} s is too short for this move within the velocity, acceleration and jerk limits: \
-                     the shortest is {shortest:.4} s (leave duration out to get it)"
+                    "{} s is too short for this move within the velocity, acceleration and jerk limits: \
+                     the shortest is {shortest:.4} s (leave duration out to get it)",
+                    ShortFloat(d)
                 ),
             );
             return None;

@@ -49,7 +49,10 @@ fn the_largest_bodies_of_wrong_shapes_are_listed_up_to_the_cap_and_probes_still_
                 StatusCode::UNPROCESSABLE_ENTITY,
             );
             let errors = p["errors"].as_array().expect("errors");
-            assert_eq!(errors.len(), 100, "{}", errors[0]);
+            // The hundred listed, and the note that there are more.
+            assert_eq!(errors.len(), 101, "{}", errors[0]);
+            let last = errors[100]["message"].as_str().expect("message");
+            assert!(last.contains("more errors are not listed"), "{last}");
         }
     });
 }

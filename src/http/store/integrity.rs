@@ -9,8 +9,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The record of the last plan committed, `<file>.last-seq` beside the database: one
-/// number, rewritten after each commit. It is written without a sync, so after a crash
-/// it may lag the file (a loss is then under-reported), never run ahead of it.
+/// number, rewritten after each commit, without a sync. After a crash it may lag the
+/// file (a loss is then under-reported); after a power cut it may be ahead of what
+/// SQLite kept (`synchronous = NORMAL` may lose the last commits), and that loss is real
+/// and reported too.
 #[derive(Debug)]
 pub(super) struct Committed {
     path: PathBuf,

@@ -94,7 +94,10 @@ pub(crate) fn decide(flow: &mut Flow, batch: Batch, rules: &Rules, now: Instant)
         return Step::Wait { until: due };
     }
     if let Some(since) = flow.held_since {
-        let until = since + rules.max_hold;
+        // A bound past what the clock can hold never ends a hold.
+        let Some(until) = since.checked_add(rules.max_hold) else {
+            return Step::Wait { until: None };
+        };
         if now >= until {
             return Step::Abort(
                 AbortReason::HeldTooLong,
