@@ -21,8 +21,18 @@ pub use library::{LibraryError, RobotLibrary};
 pub use urdf::UrdfRobot;
 
 use crate::kinematics::Chain;
+use crate::validation::Documented;
 use serde::{Serialize, Serializer};
 use std::collections::BTreeMap;
+
+/// The documented bounds of the robot objects a request may carry inline: their points
+/// hold three coordinates.
+pub(crate) fn documented() -> [Documented; 2] {
+    [
+        Documented::length("RobotDescription", "flange_m", 3),
+        Documented::length("UrdfRobot", "tip_offset", 3),
+    ]
+}
 
 /// A joint's position range `[min, max]` (rad or m); ±∞ when unbounded.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

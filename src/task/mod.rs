@@ -265,6 +265,7 @@ pub fn documented_bounds(limits: &Limits) -> Vec<Documented> {
     out.extend(orientation::documented());
     out.extend(velocity::documented());
     out.extend(crate::solve::documented(limits));
+    out.extend(crate::robot::documented());
     out
 }
 

@@ -427,6 +427,16 @@ fn the_served_schema_accepts_valid_requests_and_refuses_invalid_ones() {
             "negative duration",
             with("/duration", serde_json::json!(-1.0)),
         ),
+        (
+            "an empty tip offset",
+            with(
+                "/robot",
+                serde_json::json!({
+                    "urdf": crate::support::requests::data("robots/scara-lift.urdf"),
+                    "tip_offset": []
+                }),
+            ),
+        ),
     ];
     for (name, req) in &invalid {
         assert!(!problems(req).is_empty(), "{name} must not validate");

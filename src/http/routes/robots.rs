@@ -8,7 +8,7 @@ use axum::Json;
 use axum::extract::{Path, State};
 use axum::response::{IntoResponse, Response};
 
-/// List the built-in robots.
+/// List the robots: the built-in ones and those loaded from `--robots-dir`.
 #[utoipa::path(
     get,
     path = "/robots",
