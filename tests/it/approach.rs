@@ -6,27 +6,15 @@ use crate::motion::ndjson_setpoints;
 use crate::support::api::{client, invalid};
 use crate::support::motion_oracle::assert_motion;
 use crate::support::oracle::{self, floats};
-use crate::support::requests::example;
+use crate::support::requests::{self, example};
 use crate::support::server::{Server, config};
 use crate::support::stream_client::store;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-/// The Panda circle moved 0.2 m along x, from the Panda's ready pose (the tool about
-/// 0.2 m from the circle's start), with an approach.
+/// [`panda_off_the_path`] with an approach.
 fn panda_off_the_path() -> Value {
-    let mut req = example("panda-circle.json");
-    req["path"]["center"][0] = json!(0.506891);
-    let quarter = std::f64::consts::FRAC_PI_4;
-    req["initial_joints"] = json!([
-        0.0,
-        -quarter,
-        0.0,
-        -3.0 * quarter,
-        0.0,
-        2.0 * quarter,
-        quarter
-    ]);
+    let mut req = requests::panda_off_the_path();
     req["approach"] = json!({});
     req
 }

@@ -531,14 +531,11 @@ where
     });
 }
 
-#[test]
-fn websocket_ack_window_hold_resume_and_stop() {
-    // A lag bound well past the test's quiet periods: a full window is not a stall yet.
+/// A server with `streams`, a stored 10 s KUKA plan on it, and the URL of its
+/// WebSocket at 10 ms, as fast as it goes, five setpoints in flight.
+fn socket_of_plan(streams: StreamConfig) -> (Server, String) {
     let server = Server::start(Config {
-        streams: StreamConfig {
-            max_lag: Duration::from_secs(5),
-            ..StreamConfig::default()
-        },
+        streams,
         ..config()
     });
     let (id, _) = stored_plan(&server, &kuka(10.0));
@@ -546,6 +543,16 @@ fn websocket_ack_window_hold_resume_and_stop() {
         "ws://{}/v1/plans/{id}/ws?pace=asap&interval=0.01&window=5",
         server.addr
     );
+    (server, url)
+}
+
+#[test]
+fn websocket_ack_window_hold_resume_and_stop() {
+    // A lag bound well past the test's quiet periods: a full window is not a stall yet.
+    let (server, url) = socket_of_plan(StreamConfig {
+        max_lag: Duration::from_secs(5),
+        ..StreamConfig::default()
+    });
     with_socket(&url, |mut ws, header| async move {
         let quiet = Duration::from_millis(300);
         assert_eq!(header["type"], "header");
@@ -603,18 +610,10 @@ fn websocket_ack_window_hold_resume_and_stop() {
 
 #[test]
 fn a_hold_longer_than_the_bound_ends_the_stream_and_frees_its_slot() {
-    let server = Server::start(Config {
-        streams: StreamConfig {
-            max_hold: Duration::from_millis(500),
-            ..StreamConfig::default()
-        },
-        ..config()
+    let (server, url) = socket_of_plan(StreamConfig {
+        max_hold: Duration::from_millis(500),
+        ..StreamConfig::default()
     });
-    let (id, _) = stored_plan(&server, &kuka(10.0));
-    let url = format!(
-        "ws://{}/v1/plans/{id}/ws?pace=asap&interval=0.01&window=5",
-        server.addr
-    );
     with_socket(&url, |mut ws, _| async move {
         read_setpoints(&mut ws, 5).await;
         ws.send(Message::Text(r#"{"type":"hold"}"#.into()))

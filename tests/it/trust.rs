@@ -7,7 +7,7 @@ use crate::motion::ndjson_setpoints;
 use crate::support::api::{client, invalid, post, problem};
 use crate::support::motion_oracle::assert_motion;
 use crate::support::oracle;
-use crate::support::requests::example;
+use crate::support::requests::{example, panda_off_the_path};
 use crate::support::server::{Server, config};
 use crate::support::stream_client::store;
 use reqwest::StatusCode;
@@ -145,19 +145,7 @@ fn a_path_out_of_reach_is_refused_with_its_first_point_and_distance() {
 #[test]
 fn a_rest_to_rest_start_off_the_path_is_refused() {
     let server = Server::start(config());
-    let mut req = example("panda-circle.json");
-    req["path"]["center"][0] = json!(0.506891);
-    // The Panda's ready pose (the tool about 0.2 m from the moved circle's start).
-    let quarter = std::f64::consts::FRAC_PI_4;
-    req["initial_joints"] = json!([
-        0.0,
-        -quarter,
-        0.0,
-        -3.0 * quarter,
-        0.0,
-        2.0 * quarter,
-        quarter
-    ]);
+    let mut req = panda_off_the_path();
     invalid(
         &server,
         &req,

@@ -85,3 +85,21 @@ pub fn small_circle(robot: Value, start: Vector3<f64>, a: [f64; 3], b: [f64; 3])
         "solver": {"seed": 11}
     })
 }
+
+/// The Panda circle moved 0.2 m along x, from the Panda's ready pose: the tool starts
+/// about 0.2 m from the circle's start.
+pub fn panda_off_the_path() -> Value {
+    let mut req = example("panda-circle.json");
+    req["path"]["center"][0] = json!(0.506891);
+    let quarter = std::f64::consts::FRAC_PI_4;
+    req["initial_joints"] = json!([
+        0.0,
+        -quarter,
+        0.0,
+        -3.0 * quarter,
+        0.0,
+        2.0 * quarter,
+        quarter
+    ]);
+    req
+}
